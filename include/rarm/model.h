@@ -1,0 +1,76 @@
+// SPDX-License-Identifier: Apache-2.0
+// rarm::Model: a loaded RARM checkpoint. Immutable after `load`, shared by any number of sessions and
+// threads (each computing call takes the caller's ThreadPool).
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "rarm/config.h"
+#include "rarm/frame.h"
+#include "rarm/thread_pool.h"
+
+namespace rarm {
+
+namespace detail {
+struct ModelImpl;
+}
+
+/// How the checkpoint's bytes are read.
+enum class FileAccess {
+  kAuto,  ///< memory-map, fall back to reading
+  kMap,   ///< memory-map or fail
+  kRead,  ///< read into memory
+};
+
+struct LoadOptions {
+  FileAccess access = FileAccess::kAuto;
+};
+
+/// One tensor of the checkpoint as stored in the file.
+struct TensorDescription {
+  std::string name;
+  std::string dtype;  ///< "F32", "F16" or "BF16"
+  std::vector<int64_t> shape;
+};
+
+class Model {
+ public:
+  /// Loads and checks a checkpoint (docs/checkpoint-format.md): every file rule, the config, every
+  /// tensor's name, shape and dtype; merges LoRA. Throws rarm::Error naming the file and what is wrong.
+  static std::shared_ptr<const Model> load(const std::string& path, const LoadOptions& options = {});
+
+  ~Model();
+  Model(const Model&) = delete;
+  Model& operator=(const Model&) = delete;
+
+  const ModelConfig& config() const noexcept;
+  const std::string& path() const noexcept;
+  /// Number of stored parameters (LoRA adapters included, the unused mask token excluded).
+  int64_t parameter_count() const noexcept;
+  const std::vector<TensorDescription>& tensors() const noexcept;
+
+  // The model's stages, for inspection and custom pipelines. RewardSession uses them internally.
+
+  /// Preprocessed frame: 3·S·S floats, CHW, RGB (model.md §2.1).
+  std::vector<float> preprocess(const FrameView& frame) const;
+  /// Frame → pooled frame tokens, G²·D floats (token-major).
+  std::vector<float> encode_frame(const FrameView& frame, ThreadPool& pool) const;
+  /// T pooled frames (each G²·D floats, time order) → clip representation, T·G²·C floats.
+  std::vector<float> encode_clip(const std::vector<std::vector<float>>& pooled_frames,
+                                 ThreadPool& pool) const;
+  /// g(x, y): how well rollout clip x matches reference clip y (both from `encode_clip`).
+  float compare(const std::vector<float>& x_clip, const std::vector<float>& y_clip,
+                ThreadPool& pool) const;
+
+  /// Internal representation, for the library's own use.
+  const detail::ModelImpl& impl() const noexcept { return *impl_; }
+
+ private:
+  explicit Model(std::unique_ptr<detail::ModelImpl> impl);
+  std::unique_ptr<detail::ModelImpl> impl_;
+};
+
+}  // namespace rarm

@@ -1,0 +1,34 @@
+// SPDX-License-Identifier: Apache-2.0
+// ThreadPool: the only source of threads in rarm. The caller creates it with an explicit size and passes
+// it to the calls that compute; nothing in rarm starts threads of its own.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <memory>
+
+namespace rarm {
+
+class ThreadPool {
+ public:
+  /// `n_threads` ≥ 1 counts the calling thread: ThreadPool(1) starts no thread at all.
+  /// Throws rarm::Error(kArgument) for n_threads < 1.
+  explicit ThreadPool(int n_threads);
+  ~ThreadPool();
+  ThreadPool(const ThreadPool&) = delete;
+  ThreadPool& operator=(const ThreadPool&) = delete;
+
+  int size() const noexcept;
+
+  /// Runs `task(i)` for every i in [0, n) and returns when all are done; the caller works too.
+  /// Which thread runs which i is not fixed, so callers split work into fixed pieces whose results do not
+  /// depend on the thread count. The first exception a task throws is rethrown here. A call from inside a
+  /// task runs serially. One `parallel_for` at a time per pool (a pool is not shared across threads).
+  void parallel_for(int64_t n, const std::function<void(int64_t)>& task);
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace rarm

@@ -1,0 +1,51 @@
+// SPDX-License-Identifier: Apache-2.0
+// The cross-attention comparator and head (model.md §2.5): g(X, Y), how well rollout clip X matches
+// reference clip Y. Q(X) is computed once per rollout clip, K/V(Y) once per reference clip; per pair only
+// the attention and the small tail remain.
+#pragma once
+
+#include <vector>
+
+#include "model/layers.h"
+#include "model/weights.h"
+
+namespace rarm {
+
+/// Projections of a rollout clip: the clip itself (for the residual) and Q with temporal RoPE.
+struct QueryClip {
+  Mat x;
+  Mat q;
+};
+
+/// Cached projections of a reference clip: K with temporal RoPE, and V.
+struct ReferenceClip {
+  Mat k;
+  Mat v;
+};
+
+/// Intermediate values of one pair, for tests and debugging.
+struct PairTrace {
+  Mat z;       // [n, C] after the residual
+  RowVec u_mean;  // [c] mean over tokens of GELU(down_proj(LN_z(Z)))
+};
+
+class Comparator {
+ public:
+  Comparator(const ModelConfig& config, const ComparatorWeights& weights);
+
+  QueryClip query(const Mat& clip, ThreadPool& pool) const;
+  ReferenceClip reference(const Mat& clip, ThreadPool& pool) const;
+  /// g for one pair.
+  float score(const QueryClip& query, const ReferenceClip& ref, ThreadPool& pool,
+              PairTrace* trace = nullptr) const;
+  /// g(query, refs[j]) for every j in one batch: the pairs' tails run as GEMMs over all of them.
+  std::vector<float> score_all(const QueryClip& query, const std::vector<const ReferenceClip*>& refs,
+                               ThreadPool& pool) const;
+
+ private:
+  const ModelConfig& config_;
+  const ComparatorWeights& weights_;
+  RopeTable rope_;
+};
+
+}  // namespace rarm

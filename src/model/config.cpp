@@ -1,0 +1,157 @@
+// SPDX-License-Identifier: Apache-2.0
+#include <cmath>
+#include <set>
+
+#include <nlohmann/json.hpp>
+
+#include "rarm/config.h"
+#include "util/check.h"
+
+namespace rarm {
+namespace {
+
+using Json = nlohmann::json;
+
+void need(bool cond, const char* field, const std::string& what) {
+  RARM_CHECK(cond, ErrorCode::kConfig, "rarm.config: '", field, "' ", what);
+}
+
+const Json& field(const Json& j, const char* name) {
+  auto it = j.find(name);
+  need(it != j.end(), name, "is missing");
+  return *it;
+}
+
+int get_int(const Json& j, const char* name, int lo, int hi) {
+  const Json& v = field(j, name);
+  need(v.is_number_integer(), name, "must be an integer");
+  const int64_t x = v.get<int64_t>();
+  need(x >= lo && x <= hi, name, str_cat("must be in [", lo, ", ", hi, "], got ", x));
+  return static_cast<int>(x);
+}
+
+double get_double(const Json& j, const char* name) {
+  const Json& v = field(j, name);
+  need(v.is_number(), name, "must be a number");
+  const double x = v.get<double>();
+  need(std::isfinite(x), name, "must be finite");
+  return x;
+}
+
+std::array<float, 3> get_rgb(const Json& j, const char* name) {
+  const Json& v = field(j, name);
+  need(v.is_array() && v.size() == 3, name, "must be an array of 3 numbers");
+  std::array<float, 3> out{};
+  for (int c = 0; c < 3; ++c) {
+    need(v[c].is_number() && std::isfinite(v[c].get<double>()), name, "must hold finite numbers");
+    out[c] = v[c].get<float>();
+  }
+  return out;
+}
+
+const std::set<std::string>& known_keys() {
+  static const std::set<std::string> keys = {
+      "format_version", "image_size", "patch_size", "image_mean", "image_std", "encoder_dim",
+      "encoder_layers", "encoder_heads", "encoder_registers", "encoder_mlp_dim", "encoder_rope_base",
+      "encoder_rope_bf16_periods", "layer_norm_eps", "lora_rank", "lora_alpha", "pool_grid",
+      "clip_length", "frame_stride", "temporal_dim", "temporal_heads", "temporal_mlp_dim",
+      "temporal_rope_base", "comparator_heads", "comparator_proj_dim", "gate_slack", "gate_slack_unit"};
+  return keys;
+}
+
+}  // namespace
+
+ModelConfig ModelConfig::from_json(const std::string& text) {
+  Json j = Json::parse(text, nullptr, /*allow_exceptions=*/false);
+  RARM_CHECK(!j.is_discarded() && j.is_object(), ErrorCode::kConfig,
+             "rarm.config is not a JSON object");
+  for (auto it = j.begin(); it != j.end(); ++it) {
+    RARM_CHECK(known_keys().count(it.key()), ErrorCode::kConfig, "rarm.config: unknown key '",
+               it.key(), "'");
+  }
+  ModelConfig c;
+  c.format_version = get_int(j, "format_version", 1, 1);
+  c.image_size = get_int(j, "image_size", 16, 4096);
+  c.patch_size = get_int(j, "patch_size", 1, 64);
+  c.image_mean = get_rgb(j, "image_mean");
+  c.image_std = get_rgb(j, "image_std");
+  c.encoder_dim = get_int(j, "encoder_dim", 1, 8192);
+  c.encoder_layers = get_int(j, "encoder_layers", 0, 64);
+  c.encoder_heads = get_int(j, "encoder_heads", 1, 256);
+  c.encoder_registers = get_int(j, "encoder_registers", 0, 64);
+  c.encoder_mlp_dim = get_int(j, "encoder_mlp_dim", 1, 65536);
+  c.encoder_rope_base = get_double(j, "encoder_rope_base");
+  const Json& bf16 = field(j, "encoder_rope_bf16_periods");
+  need(bf16.is_boolean(), "encoder_rope_bf16_periods", "must be true or false");
+  c.encoder_rope_bf16_periods = bf16.get<bool>();
+  c.layer_norm_eps = get_double(j, "layer_norm_eps");
+  c.lora_rank = get_int(j, "lora_rank", 0, 256);
+  c.lora_alpha = get_double(j, "lora_alpha");
+  c.pool_grid = get_int(j, "pool_grid", 1, 4096);
+  c.clip_length = get_int(j, "clip_length", 1, 64);
+  c.frame_stride = get_int(j, "frame_stride", 1, 1000);
+  c.temporal_dim = get_int(j, "temporal_dim", 1, 8192);
+  c.temporal_heads = get_int(j, "temporal_heads", 1, 256);
+  c.temporal_mlp_dim = get_int(j, "temporal_mlp_dim", 1, 65536);
+  c.temporal_rope_base = get_double(j, "temporal_rope_base");
+  c.comparator_heads = get_int(j, "comparator_heads", 1, 256);
+  c.comparator_proj_dim = get_int(j, "comparator_proj_dim", 1, 8192);
+  c.gate_slack = get_double(j, "gate_slack");
+  const Json& unit = field(j, "gate_slack_unit");
+  need(unit.is_string() && (unit == "score" || unit == "spread"), "gate_slack_unit",
+       "must be \"score\" or \"spread\"");
+  c.gate_slack_unit = unit == "score" ? SlackUnit::kScore : SlackUnit::kSpread;
+  c.validate();
+  return c;
+}
+
+void ModelConfig::validate() const {
+  need(image_size % patch_size == 0, "image_size",
+       str_cat("must be a multiple of patch_size ", patch_size, ", got ", image_size));
+  for (int ch = 0; ch < 3; ++ch) need(image_std[ch] > 0, "image_std", "must be positive");
+  need(encoder_dim % encoder_heads == 0 && (encoder_dim / encoder_heads) % 4 == 0, "encoder_heads",
+       str_cat("must split encoder_dim ", encoder_dim, " into heads of a multiple of 4 dims"));
+  need(encoder_rope_base > 1, "encoder_rope_base", "must be > 1");
+  need(layer_norm_eps > 0 && layer_norm_eps <= 0.1, "layer_norm_eps", "must be in (0, 0.1]");
+  need(lora_rank == 0 || lora_alpha != 0, "lora_alpha", "must be non-zero when lora_rank > 0");
+  need(pool_grid <= grid(), "pool_grid",
+       str_cat("must be at most the patch grid ", grid(), ", got ", pool_grid));
+  need(temporal_dim % temporal_heads == 0 && (temporal_dim / temporal_heads) % 2 == 0,
+       "temporal_heads", str_cat("must split temporal_dim ", temporal_dim, " into even heads"));
+  need(temporal_dim % comparator_heads == 0 && (temporal_dim / comparator_heads) % 2 == 0,
+       "comparator_heads", str_cat("must split temporal_dim ", temporal_dim, " into even heads"));
+  need(temporal_rope_base > 1, "temporal_rope_base", "must be > 1");
+  need(gate_slack >= 0, "gate_slack", "must be >= 0");
+}
+
+std::string ModelConfig::to_json() const {
+  Json j = {{"format_version", format_version},
+            {"image_size", image_size},
+            {"patch_size", patch_size},
+            {"image_mean", image_mean},
+            {"image_std", image_std},
+            {"encoder_dim", encoder_dim},
+            {"encoder_layers", encoder_layers},
+            {"encoder_heads", encoder_heads},
+            {"encoder_registers", encoder_registers},
+            {"encoder_mlp_dim", encoder_mlp_dim},
+            {"encoder_rope_base", encoder_rope_base},
+            {"encoder_rope_bf16_periods", encoder_rope_bf16_periods},
+            {"layer_norm_eps", layer_norm_eps},
+            {"lora_rank", lora_rank},
+            {"lora_alpha", lora_alpha},
+            {"pool_grid", pool_grid},
+            {"clip_length", clip_length},
+            {"frame_stride", frame_stride},
+            {"temporal_dim", temporal_dim},
+            {"temporal_heads", temporal_heads},
+            {"temporal_mlp_dim", temporal_mlp_dim},
+            {"temporal_rope_base", temporal_rope_base},
+            {"comparator_heads", comparator_heads},
+            {"comparator_proj_dim", comparator_proj_dim},
+            {"gate_slack", gate_slack},
+            {"gate_slack_unit", gate_slack_unit == SlackUnit::kScore ? "score" : "spread"}};
+  return j.dump();
+}
+
+}  // namespace rarm

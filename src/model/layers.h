@@ -1,0 +1,47 @@
+// SPDX-License-Identifier: Apache-2.0
+// The building blocks every stage uses: row-major f32 matrices (one token per row), Linear, LayerNorm,
+// GELU, multi-head attention and rotary embeddings. Work is split into fixed row chunks or heads, so the
+// result is the same for any thread count.
+#pragma once
+
+#include <Eigen/Core>
+
+#include "rarm/thread_pool.h"
+
+namespace rarm {
+
+using Mat = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+using RowVec = Eigen::Matrix<float, 1, Eigen::Dynamic>;
+
+/// y = x·Wᵀ + b, weight [out, in] as stored in the checkpoint; `bias` empty when the layer has none.
+struct Linear {
+  Mat weight;
+  RowVec bias;
+  int in_dim() const { return static_cast<int>(weight.cols()); }
+  int out_dim() const { return static_cast<int>(weight.rows()); }
+};
+
+struct LayerNorm {
+  RowVec weight;
+  RowVec bias;
+  float eps = 1e-5f;
+};
+
+/// Rotation tables for rotate-half RoPE: row r rotates row (first_row + r) of its input; [rows, head_dim].
+struct RopeTable {
+  Mat cos;
+  Mat sin;
+};
+
+/// out = x·Wᵀ + b (out is resized).
+void linear(const Mat& x, const Linear& layer, Mat& out, ThreadPool& pool);
+/// Row-wise LayerNorm (biased variance), out may alias x.
+void layer_norm(const Mat& x, const LayerNorm& norm, Mat& out);
+/// Exact (erf) GELU in place.
+void gelu(Mat& x);
+/// Applies rotate-half RoPE to every head of rows [first_row, first_row + table rows) of x, in place.
+void apply_rope(Mat& x, int heads, const RopeTable& table, int first_row);
+/// softmax(q_h·k_hᵀ/√d_h)·v_h for every head h; q [n, C], k and v [m, C] → out [n, C].
+void attention(const Mat& q, const Mat& k, const Mat& v, int heads, Mat& out, ThreadPool& pool);
+
+}  // namespace rarm

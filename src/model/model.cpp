@@ -1,0 +1,94 @@
+// SPDX-License-Identifier: Apache-2.0
+#include "rarm/model.h"
+
+#include "model/model_impl.h"
+#include "model/pooling.h"
+#include "model/preprocess.h"
+#include "util/check.h"
+
+namespace rarm {
+namespace detail {
+
+Mat ModelImpl::encode_frame(const FrameView& frame, ThreadPool& pool) const {
+  std::vector<float> pixels(3 * static_cast<size_t>(config.image_size) * config.image_size);
+  preprocess_frame(frame, config, pixels.data());
+  return adaptive_avg_pool(encoder.encode(pixels.data(), pool), config.grid(), config.pool_grid);
+}
+
+}  // namespace detail
+
+namespace {
+
+io::MapMode map_mode(FileAccess access) {
+  switch (access) {
+    case FileAccess::kMap: return io::MapMode::kMap;
+    case FileAccess::kRead: return io::MapMode::kRead;
+    case FileAccess::kAuto: break;
+  }
+  return io::MapMode::kAuto;
+}
+
+Mat to_mat(const std::vector<float>& values, int rows, int cols, const char* what) {
+  RARM_CHECK(values.size() == static_cast<size_t>(rows) * cols, ErrorCode::kShape, what, " has ",
+             values.size(), " values, expected ", rows, "×", cols, " = ",
+             static_cast<size_t>(rows) * cols);
+  return Eigen::Map<const Mat>(values.data(), rows, cols);
+}
+
+std::vector<float> to_vector(const Mat& m) { return std::vector<float>(m.data(), m.data() + m.size()); }
+
+}  // namespace
+
+std::shared_ptr<const Model> Model::load(const std::string& path, const LoadOptions& options) {
+  const io::SafetensorsFile file = io::SafetensorsFile::open(path, map_mode(options.access));
+  ModelConfig config = read_config(file);
+  ModelWeights weights = load_weights(file, config);
+  auto impl = std::make_unique<detail::ModelImpl>(path, std::move(config), std::move(weights));
+  for (const io::TensorInfo& t : file.tensors()) {
+    impl->tensors.push_back({t.name, io::dtype_name(t.dtype), t.shape});
+    if (t.name != "encoder.embeddings.mask_token") impl->parameter_count += t.numel();
+  }
+  return std::shared_ptr<const Model>(new Model(std::move(impl)));
+}
+
+Model::Model(std::unique_ptr<detail::ModelImpl> impl) : impl_(std::move(impl)) {}
+Model::~Model() = default;
+
+const ModelConfig& Model::config() const noexcept { return impl_->config; }
+const std::string& Model::path() const noexcept { return impl_->path; }
+int64_t Model::parameter_count() const noexcept { return impl_->parameter_count; }
+const std::vector<TensorDescription>& Model::tensors() const noexcept { return impl_->tensors; }
+
+std::vector<float> Model::preprocess(const FrameView& frame) const {
+  std::vector<float> pixels(3 * static_cast<size_t>(config().image_size) * config().image_size);
+  preprocess_frame(frame, config(), pixels.data());
+  return pixels;
+}
+
+std::vector<float> Model::encode_frame(const FrameView& frame, ThreadPool& pool) const {
+  return to_vector(impl_->encode_frame(frame, pool));
+}
+
+std::vector<float> Model::encode_clip(const std::vector<std::vector<float>>& pooled_frames,
+                                      ThreadPool& pool) const {
+  const ModelConfig& c = config();
+  std::vector<Mat> frames;
+  for (const auto& f : pooled_frames) {
+    frames.push_back(to_mat(f, c.pooled_tokens(), c.encoder_dim, "pooled frame"));
+  }
+  std::vector<const Mat*> views;
+  for (const Mat& m : frames) views.push_back(&m);
+  return to_vector(impl_->clip_encoder.encode(views, pool));
+}
+
+float Model::compare(const std::vector<float>& x_clip, const std::vector<float>& y_clip,
+                     ThreadPool& pool) const {
+  const ModelConfig& c = config();
+  const Comparator& comparator = impl_->comparator;
+  const QueryClip q = comparator.query(to_mat(x_clip, c.clip_tokens(), c.temporal_dim, "x clip"), pool);
+  const ReferenceClip r =
+      comparator.reference(to_mat(y_clip, c.clip_tokens(), c.temporal_dim, "y clip"), pool);
+  return comparator.score(q, r, pool);
+}
+
+}  // namespace rarm

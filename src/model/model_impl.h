@@ -1,0 +1,42 @@
+// SPDX-License-Identifier: Apache-2.0
+// What a rarm::Model holds: its config, weights and the stage objects built on them.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "model/clip_encoder.h"
+#include "model/comparator.h"
+#include "model/vit_encoder.h"
+#include "model/weights.h"
+#include "rarm/model.h"
+
+namespace rarm::detail {
+
+struct ModelImpl {
+  // The stage objects keep references to `config` and `weights`: ModelImpl never moves (held by pointer).
+  ModelImpl(std::string file_path, ModelConfig model_config, ModelWeights model_weights)
+      : path(std::move(file_path)),
+        config(std::move(model_config)),
+        weights(std::move(model_weights)),
+        encoder(config, weights.encoder),
+        clip_encoder(config, weights.temporal),
+        comparator(config, weights.comparator) {}
+  ModelImpl(const ModelImpl&) = delete;
+  ModelImpl& operator=(const ModelImpl&) = delete;
+
+  std::string path;
+  ModelConfig config;
+  ModelWeights weights;
+  VitEncoder encoder;
+  ClipEncoder clip_encoder;
+  Comparator comparator;
+  std::vector<TensorDescription> tensors;
+  int64_t parameter_count = 0;
+
+  /// Frame → pooled frame tokens [G², D].
+  Mat encode_frame(const FrameView& frame, ThreadPool& pool) const;
+};
+
+}  // namespace rarm::detail

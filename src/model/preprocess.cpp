@@ -1,0 +1,42 @@
+// SPDX-License-Identifier: Apache-2.0
+#include "model/preprocess.h"
+
+#include <opencv2/imgproc.hpp>
+
+#include "util/check.h"
+
+namespace rarm {
+
+void validate_frame(const FrameView& f) {
+  RARM_CHECK(f.data != nullptr, ErrorCode::kArgument, "frame has no pixel data (null pointer)");
+  RARM_CHECK(f.width > 0 && f.height > 0, ErrorCode::kArgument, "frame is ", f.width, "×",
+             f.height, "; width and height must be positive");
+  RARM_CHECK(f.row_stride == 0 || f.row_stride >= static_cast<size_t>(f.width) * 3,
+             ErrorCode::kArgument, "frame row stride ", f.row_stride, " bytes is less than 3 × width ",
+             f.width);
+}
+
+void preprocess_frame(const FrameView& frame, const ModelConfig& config, float* out) {
+  validate_frame(frame);
+  const size_t stride = frame.row_stride ? frame.row_stride : static_cast<size_t>(frame.width) * 3;
+  const cv::Mat src(frame.height, frame.width, CV_8UC3, const_cast<uint8_t*>(frame.data), stride);
+  const int S = config.image_size;
+  const bool grows = frame.width < S || frame.height < S;
+  cv::Mat resized;
+  cv::resize(src, resized, cv::Size(S, S), 0, 0, grows ? cv::INTER_LINEAR : cv::INTER_AREA);
+  const int red = frame.format == PixelFormat::kRGB ? 0 : 2;  // which source channel holds red
+  const size_t plane = static_cast<size_t>(S) * S;
+  for (int y = 0; y < S; ++y) {
+    const uint8_t* row = resized.ptr<uint8_t>(y);
+    for (int x = 0; x < S; ++x) {
+      for (int c = 0; c < 3; ++c) {
+        const int src_channel = c == 1 ? 1 : (c == 0 ? red : 2 - red);
+        const float v = static_cast<float>(row[3 * x + src_channel]) / 255.0f;
+        out[c * plane + static_cast<size_t>(y) * S + x] =
+            (v - config.image_mean[c]) / config.image_std[c];
+      }
+    }
+  }
+}
+
+}  // namespace rarm

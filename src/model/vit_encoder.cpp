@@ -1,0 +1,71 @@
+// SPDX-License-Identifier: Apache-2.0
+#include "model/vit_encoder.h"
+
+#include "model/rope.h"
+
+namespace rarm {
+
+VitEncoder::VitEncoder(const ModelConfig& config, const EncoderWeights& weights)
+    : config_(config), weights_(weights), rope_(encoder_rope_table(config, config.grid(), config.grid())) {}
+
+Mat VitEncoder::embed(const float* pixels, ThreadPool& pool) const {
+  const int S = config_.image_size, P = config_.patch_size, grid = config_.grid();
+  const int prefix = config_.prefix_tokens();
+  // im2col: one row per patch, ordered (channel, ky, kx) like the conv weight [D, 3, P, P].
+  Mat patches(config_.patch_count(), 3 * P * P);
+  for (int gy = 0; gy < grid; ++gy) {
+    for (int gx = 0; gx < grid; ++gx) {
+      float* row = patches.row(gy * grid + gx).data();
+      for (int c = 0; c < 3; ++c) {
+        for (int ky = 0; ky < P; ++ky) {
+          const float* src = pixels + (static_cast<size_t>(c) * S + gy * P + ky) * S + gx * P;
+          std::copy(src, src + P, row + (c * P + ky) * P);
+        }
+      }
+    }
+  }
+  Mat embedded;
+  linear(patches, weights_.patch_embed, embedded, pool);
+  Mat tokens(prefix + config_.patch_count(), config_.encoder_dim);
+  tokens.row(0) = weights_.cls_token;
+  if (config_.encoder_registers > 0) {
+    tokens.middleRows(1, config_.encoder_registers) = weights_.register_tokens;
+  }
+  tokens.bottomRows(config_.patch_count()) = embedded;
+  return tokens;
+}
+
+void VitEncoder::run_block(int layer, Mat& x, ThreadPool& pool) const {
+  const EncoderLayerWeights& w = weights_.layers[layer];
+  const int heads = config_.encoder_heads, prefix = config_.prefix_tokens();
+  Mat h, q, k, v, a, y;
+  layer_norm(x, w.norm1, h);
+  linear(h, w.q, q, pool);
+  linear(h, w.k, k, pool);
+  linear(h, w.v, v, pool);
+  // CLS and registers carry no position: RoPE turns the patch tokens only.
+  apply_rope(q, heads, rope_, prefix);
+  apply_rope(k, heads, rope_, prefix);
+  attention(q, k, v, heads, a, pool);
+  linear(a, w.o, y, pool);
+  x += (y.array().rowwise() * w.layer_scale1.array()).matrix();
+  layer_norm(x, w.norm2, h);
+  linear(h, w.up, a, pool);
+  gelu(a);
+  linear(a, w.down, y, pool);
+  x += (y.array().rowwise() * w.layer_scale2.array()).matrix();
+}
+
+Mat VitEncoder::finish(const Mat& tokens) const {
+  Mat patches = tokens.bottomRows(config_.patch_count());
+  layer_norm(patches, weights_.norm, patches);
+  return patches;
+}
+
+Mat VitEncoder::encode(const float* pixels, ThreadPool& pool) const {
+  Mat tokens = embed(pixels, pool);
+  for (int i = 0; i < config_.encoder_layers; ++i) run_block(i, tokens, pool);
+  return finish(tokens);
+}
+
+}  // namespace rarm

@@ -1,0 +1,31 @@
+// SPDX-License-Identifier: Apache-2.0
+// The frame encoder: DINOv3's ViT forward pass (model.md §2.2, ../shared/design/dinov3.md §1).
+#pragma once
+
+#include "model/layers.h"
+#include "model/weights.h"
+
+namespace rarm {
+
+/// Immutable after construction; every method is const and safe to call from many threads at once
+/// (each call with its own ThreadPool).
+class VitEncoder {
+ public:
+  VitEncoder(const ModelConfig& config, const EncoderWeights& weights);
+
+  /// pixels: 3·S·S floats (CHW) → tokens [1 + R + HW, D]: CLS, registers, patch embeddings (row-major).
+  Mat embed(const float* pixels, ThreadPool& pool) const;
+  /// One pre-norm block (attention with 2D RoPE on the patch tokens, MLP, LayerScale), in place.
+  void run_block(int layer, Mat& tokens, ThreadPool& pool) const;
+  /// Final LayerNorm; returns the patch tokens only, [HW, D].
+  Mat finish(const Mat& tokens) const;
+  /// embed → every block → finish.
+  Mat encode(const float* pixels, ThreadPool& pool) const;
+
+ private:
+  const ModelConfig& config_;
+  const EncoderWeights& weights_;
+  RopeTable rope_;
+};
+
+}  // namespace rarm

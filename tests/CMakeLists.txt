@@ -1,0 +1,28 @@
+# SPDX-License-Identifier: Apache-2.0
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# Test-only helpers: synthetic weights, a safetensors writer, golden-file access.
+add_library(rarm_testutil STATIC testutil/golden.cpp testutil/synthetic.cpp)
+target_include_directories(rarm_testutil PUBLIC ${PROJECT_SOURCE_DIR}/src ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(rarm_testutil PUBLIC rarm GTest::gtest Eigen3::Eigen nlohmann_json::nlohmann_json)
+target_compile_definitions(rarm_testutil PUBLIC
+  RARM_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
+  RARM_TEST_TMP_DIR="${CMAKE_CURRENT_BINARY_DIR}/tmp")
+file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/tmp)
+
+# rarm_add_test(name LABEL label): one gtest executable from name.cpp, its cases registered with ctest.
+function(rarm_add_test name)
+  cmake_parse_arguments(ARG "" "LABEL" "" ${ARGN})
+  add_executable(${name} ${name}.cpp)
+  rarm_set_warnings(${name})
+  target_link_libraries(${name} PRIVATE rarm_testutil GTest::gtest_main ${OpenCV_LIBS})
+  gtest_discover_tests(${name} PROPERTIES LABELS ${ARG_LABEL} DISCOVERY_TIMEOUT 60)
+endfunction()
+
+rarm_add_test(test_safetensors LABEL loader)
+rarm_add_test(test_config LABEL loader)
+rarm_add_test(test_weights LABEL loader)
+rarm_add_test(test_thread_pool LABEL unit)
+rarm_add_test(test_layers LABEL unit)
+rarm_add_test(test_golden LABEL golden)
