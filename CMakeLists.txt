@@ -14,6 +14,7 @@ option(RARM_BUILD_TESTS "Build the tests" ${PROJECT_IS_TOP_LEVEL})
 option(RARM_BUILD_BENCH "Build the benchmarks" ${PROJECT_IS_TOP_LEVEL})
 option(RARM_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(RARM_WERROR "Treat warnings as errors" OFF)
+option(RARM_BUILD_FUZZ "Build the libFuzzer targets (needs clang)" OFF)
 
 list(APPEND CMAKE_MODULE_PATH ${PROJECT_SOURCE_DIR}/cmake)
 include(RarmWarnings)

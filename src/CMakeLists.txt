@@ -16,6 +16,7 @@ add_library(rarm
   model/clip_encoder.cpp
   model/comparator.cpp
   model/model.cpp
+  model/synthetic_checkpoint.cpp
 )
 add_library(rarm::rarm ALIAS rarm)
 rarm_set_warnings(rarm)

@@ -2,8 +2,8 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-# Test-only helpers: synthetic weights, a safetensors writer, golden-file access.
-add_library(rarm_testutil STATIC testutil/golden.cpp testutil/synthetic.cpp)
+# Test-only helpers: golden-file access and the parity check.
+add_library(rarm_testutil STATIC testutil/golden.cpp)
 target_include_directories(rarm_testutil PUBLIC ${PROJECT_SOURCE_DIR}/src ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(rarm_testutil PUBLIC rarm GTest::gtest Eigen3::Eigen nlohmann_json::nlohmann_json)
 target_compile_definitions(rarm_testutil PUBLIC
@@ -26,3 +26,13 @@ rarm_add_test(test_weights LABEL loader)
 rarm_add_test(test_thread_pool LABEL unit)
 rarm_add_test(test_layers LABEL unit)
 rarm_add_test(test_golden LABEL golden)
+
+if(RARM_BUILD_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "RARM_BUILD_FUZZ needs clang (libFuzzer)")
+  endif()
+  add_executable(fuzz_safetensors fuzz_safetensors.cpp)
+  target_compile_options(fuzz_safetensors PRIVATE -fsanitize=fuzzer)
+  target_link_options(fuzz_safetensors PRIVATE -fsanitize=fuzzer)
+  target_link_libraries(fuzz_safetensors PRIVATE rarm_testutil)
+endif()

@@ -13,7 +13,7 @@
 #include "model/preprocess.h"
 #include "rarm/model.h"
 #include "testutil/golden.h"
-#include "testutil/synthetic.h"
+#include "model/synthetic_checkpoint.h"
 
 namespace rarm {
 namespace {
@@ -40,7 +40,7 @@ std::shared_ptr<const Model> model_for(const std::string& golden_name, const Gol
   const uint64_t seed = scenario["synthetic_seed"].get<uint64_t>();
   const std::string path =
       std::string(RARM_TEST_TMP_DIR) + "/synthetic_" + std::to_string(seed) + ".safetensors";
-  testing::write_synthetic_checkpoint(path, golden.config(), seed);
+  write_synthetic_checkpoint(path, golden.config(), seed);
   model = Model::load(path);
   std::filesystem::remove(path);
   return model;

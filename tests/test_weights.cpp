@@ -8,7 +8,7 @@
 #include "model/tensor_table.h"
 #include "rarm/model.h"
 #include "rarm/error.h"
-#include "testutil/synthetic.h"
+#include "model/synthetic_checkpoint.h"
 
 namespace rarm {
 namespace {
@@ -163,10 +163,10 @@ TEST(Weights, Bf16AndF16CheckpointsLoad) {
   config.lora_rank = 0;
   config.lora_alpha = 0;
   const std::string name = "temporal.mlp.up_proj.weight";
-  const std::vector<float> exact = testing::synthetic_tensor(name, {48, 24}, 7);
+  const std::vector<float> exact = synthetic_tensor(name, {48, 24}, 7);
   for (io::DType dtype : {io::DType::kBF16, io::DType::kF16}) {
     const std::string path = tmp_path(std::string("half_") + io::dtype_name(dtype) + ".safetensors");
-    testing::write_synthetic_checkpoint(path, config, 7, dtype);
+    write_synthetic_checkpoint(path, config, 7, dtype);
     const auto model = Model::load(path);
     const Mat& w = model->impl().weights.temporal.up.weight;
     const float tolerance = dtype == io::DType::kBF16 ? 1.0f / 256 : 1.0f / 1024;

@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: Apache-2.0
-"""Synthetic weights that C++ (tests/testutil/synthetic.cpp) generates identically from a seed.
+"""Synthetic weights that C++ (src/model/synthetic_checkpoint.cpp) generates identically from a seed.
 
 Every value is a 20-bit integer times a power of two plus a small offset, so both sides produce the same
 float32 bits without depending on rounding (docs/checkpoint-format.md, "Synthetic weights").

@@ -1,12 +1,12 @@
 // SPDX-License-Identifier: Apache-2.0
-#include "testutil/synthetic.h"
+#include "model/synthetic_checkpoint.h"
 
 #include <cmath>
 #include <cstring>
 
 #include "model/tensor_table.h"
 
-namespace rarm::testing {
+namespace rarm {
 namespace {
 
 uint64_t fnv1a64(const std::string& text) {
@@ -108,4 +108,4 @@ void write_synthetic_checkpoint(const std::string& path, const ModelConfig& conf
   io::write_safetensors(path, {{"rarm.config", config.to_json()}}, tensors);
 }
 
-}  // namespace rarm::testing
+}  // namespace rarm

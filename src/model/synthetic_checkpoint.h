@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
-// Synthetic weights, bit-identical to tools/rarm_ref/synthetic.py (docs/checkpoint-format.md).
+// Synthetic weights, bit-identical to tools/rarm_ref/synthetic.py (docs/checkpoint-format.md): for
+// tests that need a model too large to commit, and for benchmarks (random weights time the same).
 #pragma once
 
 #include <cstdint>
@@ -9,7 +10,7 @@
 #include "io/safetensors.h"
 #include "rarm/config.h"
 
-namespace rarm::testing {
+namespace rarm {
 
 std::vector<float> synthetic_tensor(const std::string& name, const std::vector<int64_t>& shape,
                                     uint64_t seed);
@@ -19,4 +20,4 @@ std::vector<float> synthetic_tensor(const std::string& name, const std::vector<i
 void write_synthetic_checkpoint(const std::string& path, const ModelConfig& config, uint64_t seed,
                                 io::DType dtype = io::DType::kF32);
 
-}  // namespace rarm::testing
+}  // namespace rarm
