@@ -6,6 +6,8 @@
 #include <map>
 #include <memory>
 
+#include <unistd.h>
+
 #include <gtest/gtest.h>
 
 #include "model/model_impl.h"
@@ -38,8 +40,9 @@ std::shared_ptr<const Model> model_for(const std::string& golden_name, const Gol
     return model;
   }
   const uint64_t seed = scenario["synthetic_seed"].get<uint64_t>();
-  const std::string path =
-      std::string(RARM_TEST_TMP_DIR) + "/synthetic_" + std::to_string(seed) + ".safetensors";
+  // One file per process: ctest -j runs several test processes at once.
+  const std::string path = std::string(RARM_TEST_TMP_DIR) + "/synthetic_" + std::to_string(seed) + "_" +
+                           std::to_string(::getpid()) + ".safetensors";
   write_synthetic_checkpoint(path, golden.config(), seed);
   model = Model::load(path);
   std::filesystem::remove(path);
