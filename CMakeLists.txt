@@ -26,6 +26,7 @@ find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs videoio)
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(Threads REQUIRED)
 
+configure_file(cmake/version.h.in ${PROJECT_BINARY_DIR}/include/rarm/version.h @ONLY)
 add_subdirectory(src)
 
 if(RARM_BUILD_TESTS)

@@ -7,6 +7,7 @@ install(TARGETS rarm EXPORT rarmTargets
         LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
         RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/include/rarm DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(FILES ${PROJECT_BINARY_DIR}/include/rarm/version.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/rarm)
 install(EXPORT rarmTargets NAMESPACE rarm:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/rarm)
 
 configure_package_config_file(${PROJECT_SOURCE_DIR}/cmake/rarmConfig.cmake.in

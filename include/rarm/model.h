@@ -41,6 +41,9 @@ class Model {
   /// Loads and checks a checkpoint (docs/checkpoint-format.md): every file rule, the config, every
   /// tensor's name, shape and dtype; merges LoRA. Throws rarm::Error naming the file and what is wrong.
   static std::shared_ptr<const Model> load(const std::string& path, const LoadOptions& options = {});
+  /// The default model: $RARM_MODEL if set, else the copy installed with rarm, else the source tree's
+  /// (for programs run from a build tree). Throws rarm::Error(kIo) if none exists. See models/README.md.
+  static std::string default_path();
 
   ~Model();
   Model(const Model&) = delete;

@@ -68,11 +68,12 @@ std::vector<float> Comparator::score_all(const QueryClip& query,
     attention(query.q, refs[j]->k, refs[j]->v, heads, aj, pool);
     a.middleRows(j * n, n) = aj;
   });
+  // Segmented by pair, so each score is bit-identical to score() of that pair alone.
   Mat z, h, u;
-  linear(a, weights_.o, z, pool);
+  linear(a, weights_.o, z, pool, n);
   for (int64_t j = 0; j < M; ++j) z.middleRows(j * n, n) += query.x;
   layer_norm(z, weights_.norm_z, h);
-  linear(h, weights_.down, u, pool);
+  linear(h, weights_.down, u, pool, n);
   gelu(u);
   std::vector<float> scores(M);
   for (int64_t j = 0; j < M; ++j) {

@@ -9,12 +9,13 @@ namespace {
 constexpr int64_t kRowChunk = 32;
 }  // namespace
 
-void linear(const Mat& x, const Linear& layer, Mat& out, ThreadPool& pool) {
-  const int64_t n = x.rows();
+void linear(const Mat& x, const Linear& layer, Mat& out, ThreadPool& pool, int64_t segment_rows) {
+  const int64_t n = x.rows(), segment = segment_rows > 0 ? segment_rows : std::max<int64_t>(n, 1);
   out.resize(n, layer.out_dim());
-  const int64_t chunks = (n + kRowChunk - 1) / kRowChunk;
-  pool.parallel_for(chunks, [&](int64_t c) {
-    const int64_t r0 = c * kRowChunk, rows = std::min(kRowChunk, n - r0);
+  const int64_t chunks_per_segment = (segment + kRowChunk - 1) / kRowChunk;
+  pool.parallel_for(n / segment * chunks_per_segment, [&](int64_t task) {
+    const int64_t s = task / chunks_per_segment, c = task % chunks_per_segment;
+    const int64_t r0 = s * segment + c * kRowChunk, rows = std::min(kRowChunk, segment - c * kRowChunk);
     auto y = out.middleRows(r0, rows);
     y.noalias() = x.middleRows(r0, rows) * layer.weight.transpose();
     if (layer.bias.size()) y.rowwise() += layer.bias;
@@ -55,19 +56,24 @@ void apply_rope(Mat& x, int heads, const RopeTable& table, int first_row) {
   }
 }
 
-void attention(const Mat& q, const Mat& k, const Mat& v, int heads, Mat& out, ThreadPool& pool) {
+void attention(const Mat& q, const Mat& k, const Mat& v, int heads, Mat& out, ThreadPool& pool,
+               int sequences) {
   const int head_dim = static_cast<int>(q.cols()) / heads;
+  const int64_t n = q.rows() / sequences, m = k.rows() / sequences;
   const float scale = 1.0f / std::sqrt(static_cast<float>(head_dim));
   out.resize(q.rows(), q.cols());
-  pool.parallel_for(heads, [&](int64_t h) {
-    const int c0 = static_cast<int>(h) * head_dim;
-    Mat scores = (q.middleCols(c0, head_dim) * k.middleCols(c0, head_dim).transpose()) * scale;
+  pool.parallel_for(int64_t{sequences} * heads, [&](int64_t task) {
+    const int64_t s = task / heads;
+    const int c0 = static_cast<int>(task % heads) * head_dim;
+    const auto qh = q.block(s * n, c0, n, head_dim);
+    const auto kh = k.block(s * m, c0, m, head_dim), vh = v.block(s * m, c0, m, head_dim);
+    Mat scores = (qh * kh.transpose()) * scale;
     for (Eigen::Index r = 0; r < scores.rows(); ++r) {
       auto row = scores.row(r);
       row = (row.array() - row.maxCoeff()).exp().matrix();
       row /= row.sum();
     }
-    out.middleCols(c0, head_dim).noalias() = scores * v.middleCols(c0, head_dim);
+    out.block(s * n, c0, n, head_dim).noalias() = scores * vh;
   });
 }
 

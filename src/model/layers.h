@@ -33,15 +33,20 @@ struct RopeTable {
   Mat sin;
 };
 
-/// out = x·Wᵀ + b (out is resized).
-void linear(const Mat& x, const Linear& layer, Mat& out, ThreadPool& pool);
+/// out = x·Wᵀ + b (out is resized). When x stacks independent sequences of `segment_rows` rows each
+/// (0 = one sequence), no work chunk crosses a sequence, so every row comes out bit-identical to computing
+/// its sequence alone.
+void linear(const Mat& x, const Linear& layer, Mat& out, ThreadPool& pool, int64_t segment_rows = 0);
 /// Row-wise LayerNorm (biased variance), out may alias x.
 void layer_norm(const Mat& x, const LayerNorm& norm, Mat& out);
 /// Exact (erf) GELU in place.
 void gelu(Mat& x);
 /// Applies rotate-half RoPE to every head of rows [first_row, first_row + table rows) of x, in place.
 void apply_rope(Mat& x, int heads, const RopeTable& table, int first_row);
-/// softmax(q_h·k_hᵀ/√d_h)·v_h for every head h; q [n, C], k and v [m, C] → out [n, C].
-void attention(const Mat& q, const Mat& k, const Mat& v, int heads, Mat& out, ThreadPool& pool);
+/// softmax(q_h·k_hᵀ/√d_h)·v_h for every head h; q [n, C], k and v [m, C] → out [n, C]. With
+/// `sequences` > 1, q, k and v each stack that many independent sequences of equal length, and each
+/// attends only within its own.
+void attention(const Mat& q, const Mat& k, const Mat& v, int heads, Mat& out, ThreadPool& pool,
+               int sequences = 1);
 
 }  // namespace rarm

@@ -1,6 +1,9 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "rarm/model.h"
 
+#include <cstdlib>
+#include <filesystem>
+
 #include "model/model_impl.h"
 #include "model/pooling.h"
 #include "model/preprocess.h"
@@ -10,9 +13,21 @@ namespace rarm {
 namespace detail {
 
 Mat ModelImpl::encode_frame(const FrameView& frame, ThreadPool& pool) const {
-  std::vector<float> pixels(3 * static_cast<size_t>(config.image_size) * config.image_size);
-  preprocess_frame(frame, config, pixels.data());
-  return adaptive_avg_pool(encoder.encode(pixels.data(), pool), config.grid(), config.pool_grid);
+  return std::move(encode_frames({frame}, pool).front());
+}
+
+std::vector<Mat> ModelImpl::encode_frames(const std::vector<FrameView>& frames, ThreadPool& pool) const {
+  const size_t plane = 3 * static_cast<size_t>(config.image_size) * config.image_size;
+  std::vector<float> pixels(plane * frames.size());
+  pool.parallel_for(static_cast<int64_t>(frames.size()),
+                    [&](int64_t f) { preprocess_frame(frames[f], config, pixels.data() + f * plane); });
+  std::vector<const float*> inputs;
+  for (size_t f = 0; f < frames.size(); ++f) inputs.push_back(pixels.data() + f * plane);
+  std::vector<Mat> pooled;
+  for (const Mat& tokens : encoder.encode_batch(inputs, pool)) {
+    pooled.push_back(adaptive_avg_pool(tokens, config.grid(), config.pool_grid));
+  }
+  return pooled;
 }
 
 }  // namespace detail
@@ -38,6 +53,19 @@ Mat to_mat(const std::vector<float>& values, int rows, int cols, const char* wha
 std::vector<float> to_vector(const Mat& m) { return std::vector<float>(m.data(), m.data() + m.size()); }
 
 }  // namespace
+
+std::string Model::default_path() {
+  if (const char* env = std::getenv("RARM_MODEL"); env && *env) {
+    RARM_CHECK(std::filesystem::is_regular_file(env), ErrorCode::kIo, "RARM_MODEL names '", env,
+               "', which is not a file");
+    return env;
+  }
+  for (const char* candidate : {RARM_INSTALLED_MODEL, RARM_SOURCE_MODEL}) {
+    if (std::filesystem::is_regular_file(candidate)) return candidate;
+  }
+  fail(ErrorCode::kIo, "no default model: set RARM_MODEL or pass a model path (looked for ",
+       RARM_INSTALLED_MODEL, " and ", RARM_SOURCE_MODEL, ")");
+}
 
 std::shared_ptr<const Model> Model::load(const std::string& path, const LoadOptions& options) {
   const io::SafetensorsFile file = io::SafetensorsFile::open(path, map_mode(options.access));

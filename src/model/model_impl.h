@@ -37,6 +37,9 @@ struct ModelImpl {
 
   /// Frame → pooled frame tokens [G², D].
   Mat encode_frame(const FrameView& frame, ThreadPool& pool) const;
+  /// Several frames → pooled frame tokens, encoded as one batch; each result is bit-identical to
+  /// `encode_frame` of that frame.
+  std::vector<Mat> encode_frames(const std::vector<FrameView>& frames, ThreadPool& pool) const;
 };
 
 }  // namespace rarm::detail

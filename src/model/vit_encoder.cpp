@@ -35,24 +35,27 @@ Mat VitEncoder::embed(const float* pixels, ThreadPool& pool) const {
   return tokens;
 }
 
-void VitEncoder::run_block(int layer, Mat& x, ThreadPool& pool) const {
+void VitEncoder::run_block(int layer, Mat& x, ThreadPool& pool, int frames) const {
   const EncoderLayerWeights& w = weights_.layers[layer];
   const int heads = config_.encoder_heads, prefix = config_.prefix_tokens();
+  const int64_t L = prefix + config_.patch_count();
   Mat h, q, k, v, a, y;
   layer_norm(x, w.norm1, h);
-  linear(h, w.q, q, pool);
-  linear(h, w.k, k, pool);
-  linear(h, w.v, v, pool);
+  linear(h, w.q, q, pool, L);
+  linear(h, w.k, k, pool, L);
+  linear(h, w.v, v, pool, L);
   // CLS and registers carry no position: RoPE turns the patch tokens only.
-  apply_rope(q, heads, rope_, prefix);
-  apply_rope(k, heads, rope_, prefix);
-  attention(q, k, v, heads, a, pool);
-  linear(a, w.o, y, pool);
+  for (int f = 0; f < frames; ++f) {
+    apply_rope(q, heads, rope_, static_cast<int>(f * L + prefix));
+    apply_rope(k, heads, rope_, static_cast<int>(f * L + prefix));
+  }
+  attention(q, k, v, heads, a, pool, frames);
+  linear(a, w.o, y, pool, L);
   x += (y.array().rowwise() * w.layer_scale1.array()).matrix();
   layer_norm(x, w.norm2, h);
-  linear(h, w.up, a, pool);
+  linear(h, w.up, a, pool, L);
   gelu(a);
-  linear(a, w.down, y, pool);
+  linear(a, w.down, y, pool, L);
   x += (y.array().rowwise() * w.layer_scale2.array()).matrix();
 }
 
@@ -63,9 +66,19 @@ Mat VitEncoder::finish(const Mat& tokens) const {
 }
 
 Mat VitEncoder::encode(const float* pixels, ThreadPool& pool) const {
-  Mat tokens = embed(pixels, pool);
-  for (int i = 0; i < config_.encoder_layers; ++i) run_block(i, tokens, pool);
-  return finish(tokens);
+  return std::move(encode_batch({pixels}, pool).front());
+}
+
+std::vector<Mat> VitEncoder::encode_batch(const std::vector<const float*>& pixels,
+                                          ThreadPool& pool) const {
+  const int frames = static_cast<int>(pixels.size());
+  const int64_t L = config_.prefix_tokens() + config_.patch_count();
+  Mat tokens(frames * L, config_.encoder_dim);
+  for (int f = 0; f < frames; ++f) tokens.middleRows(f * L, L) = embed(pixels[f], pool);
+  for (int i = 0; i < config_.encoder_layers; ++i) run_block(i, tokens, pool, frames);
+  std::vector<Mat> out;
+  for (int f = 0; f < frames; ++f) out.push_back(finish(tokens.middleRows(f * L, L)));
+  return out;
 }
 
 }  // namespace rarm

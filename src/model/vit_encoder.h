@@ -2,6 +2,8 @@
 // The frame encoder: DINOv3's ViT forward pass (model.md §2.2, ../shared/design/dinov3.md §1).
 #pragma once
 
+#include <vector>
+
 #include "model/layers.h"
 #include "model/weights.h"
 
@@ -15,12 +17,16 @@ class VitEncoder {
 
   /// pixels: 3·S·S floats (CHW) → tokens [1 + R + HW, D]: CLS, registers, patch embeddings (row-major).
   Mat embed(const float* pixels, ThreadPool& pool) const;
-  /// One pre-norm block (attention with 2D RoPE on the patch tokens, MLP, LayerScale), in place.
-  void run_block(int layer, Mat& tokens, ThreadPool& pool) const;
+  /// One pre-norm block (attention with 2D RoPE on the patch tokens, MLP, LayerScale), in place, on the
+  /// tokens of `frames` frames stacked frame after frame.
+  void run_block(int layer, Mat& tokens, ThreadPool& pool, int frames = 1) const;
   /// Final LayerNorm; returns the patch tokens only, [HW, D].
   Mat finish(const Mat& tokens) const;
   /// embed → every block → finish.
   Mat encode(const float* pixels, ThreadPool& pool) const;
+  /// Several frames at once: the blocks run on all their tokens together (larger GEMMs, more parallel
+  /// work); each frame's result is bit-identical to `encode` of that frame alone.
+  std::vector<Mat> encode_batch(const std::vector<const float*>& pixels, ThreadPool& pool) const;
 
  private:
   const ModelConfig& config_;

@@ -1,0 +1,87 @@
+// SPDX-License-Identifier: Apache-2.0
+// rarm::Reference: one successful demonstration, encoded once and shared by every session that is
+// rewarded against it (model.md §3).
+#pragma once
+
+#include <functional>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "rarm/config.h"
+#include "rarm/frame.h"
+#include "rarm/model.h"
+#include "rarm/thread_pool.h"
+
+namespace rarm {
+
+namespace detail {
+struct ReferenceImpl;
+}
+
+/// Called with (done, total) while long work runs; may be empty.
+using ProgressCallback = std::function<void(int64_t done, int64_t total)>;
+
+struct ReferenceOptions {
+  /// Frames between consecutive frames of a clip; 0 = the model's `frame_stride`. Rollout sessions use the
+  /// same stride, so that rollout and reference clips span the same time.
+  int frame_stride = 0;
+  /// Reference clips start every `window_step` frames (model.md §3: 1).
+  int window_step = 1;
+  /// Slack Δ of the confidence gate; unset = the model's `gate_slack`.
+  std::optional<double> slack;
+  /// Unit of `slack`; unset = the model's `gate_slack_unit`.
+  std::optional<SlackUnit> slack_unit;
+  /// Threads for encoding and calibration (ignored when `pool` is set).
+  int n_threads = 1;
+  /// A caller-owned pool to compute on instead of a pool of `n_threads`.
+  ThreadPool* pool = nullptr;
+  /// Reports progress as (done, total) with total = frames + clips: frames encoded, then clips calibrated.
+  ProgressCallback progress;
+};
+
+/// The reference clips r_j with cached keys/values, their progress labels π_j = j/(M−1), self-comparison
+/// maxima m_j = max_k g(r_j, r_k) and gate thresholds δ_j = m_j − Δ. Immutable and thread-safe.
+class Reference {
+ public:
+  /// Encodes `frames` (time order, any size, RGB or BGR). Throws rarm::Error(kArgument) if there are fewer
+  /// than (T−1)·stride + 1 frames, or naming the frame that is invalid.
+  static std::shared_ptr<const Reference> from_frames(std::shared_ptr<const Model> model,
+                                                      const std::vector<FrameView>& frames,
+                                                      const ReferenceOptions& options = {});
+  /// Reads a video file or a folder of images (see `read_frames`) and encodes it.
+  static std::shared_ptr<const Reference> from_file(std::shared_ptr<const Model> model,
+                                                    const std::string& path,
+                                                    const ReferenceOptions& options = {});
+
+  ~Reference();
+  Reference(const Reference&) = delete;
+  Reference& operator=(const Reference&) = delete;
+
+  const Model& model() const noexcept;
+  const std::shared_ptr<const Model>& model_ptr() const noexcept;
+  int frame_count() const noexcept;  ///< N
+  int clip_count() const noexcept;   ///< M
+  int frame_stride() const noexcept;
+  /// First frame of clip j.
+  int clip_start(int j) const noexcept;
+  const std::vector<float>& progress_labels() const noexcept;  ///< π_j
+  const std::vector<float>& self_max() const noexcept;         ///< m_j
+  const std::vector<float>& thresholds() const noexcept;       ///< δ_j
+  /// Δ in score units (the slack after converting a `kSpread` slack).
+  float slack() const noexcept;
+  /// Standard deviation of the off-diagonal self-comparison scores g(r_j, r_k), j ≠ k (0 if M = 1).
+  float score_spread() const noexcept;
+  /// g(r_i, r_j) for all i, j, row-major M×M (row = query clip).
+  const std::vector<float>& self_scores() const noexcept;
+
+  /// Internal representation, for the library's own use.
+  const detail::ReferenceImpl& impl() const noexcept { return *impl_; }
+
+ private:
+  explicit Reference(std::unique_ptr<detail::ReferenceImpl> impl);
+  std::unique_ptr<detail::ReferenceImpl> impl_;
+};
+
+}  // namespace rarm

@@ -1,0 +1,89 @@
+// SPDX-License-Identifier: Apache-2.0
+// rarm::RewardSession: one episode stream scored against a Reference (model.md §3).
+#pragma once
+
+#include <cstdint>
+#include <limits>
+#include <memory>
+#include <vector>
+
+#include "rarm/frame.h"
+#include "rarm/reference.h"
+#include "rarm/thread_pool.h"
+
+namespace rarm {
+
+/// How a scored step's reward is computed from the progress p_t.
+enum class RewardMode {
+  kBinary,      ///< r = 1 when p_t > p_{t−1}, else 0 (the paper)
+  kDelta,       ///< r = p_t − p_{t−1}; the rewards of an episode sum to its final progress
+  kUngated,     ///< ablation: like kBinary with every best match accepted (Δ = ∞)
+  kSimilarity,  ///< ablation: r = max_j g(c_t, r_j), the paper's "similarity reward"
+};
+
+/// "binary", "delta", "ungated", "similarity"; `parse_reward_mode` throws rarm::Error(kArgument).
+const char* reward_mode_name(RewardMode mode) noexcept;
+RewardMode parse_reward_mode(const std::string& name);
+
+struct SessionOptions {
+  /// Score every k-th frame once a full clip exists (the paper scores real-robot rollouts every 4 steps).
+  int score_every = 1;
+  RewardMode mode = RewardMode::kBinary;
+  /// Fill `Step::scores` with the whole score row g(c_t, r_·) at every scored step.
+  bool keep_scores = false;
+  /// Threads of the session's own pool (ignored when `pool` is set).
+  int n_threads = 1;
+  /// A caller-owned pool to compute on; it must outlive the session.
+  ThreadPool* pool = nullptr;
+};
+
+/// What one pushed frame produced. Unscored frames carry reward 0 and the progress so far.
+struct Step {
+  int64_t frame_index = 0;  ///< 0-based index of the frame in the episode
+  bool scored = false;      ///< a full clip existed and this frame was due for scoring
+  float reward = 0.0f;
+  float progress = 0.0f;    ///< p_t after this frame
+  int matched_clip = -1;    ///< j* (scored steps only)
+  float match_score = std::numeric_limits<float>::quiet_NaN();  ///< g(c_t, r_{j*})
+  float threshold = std::numeric_limits<float>::quiet_NaN();    ///< δ_{j*}
+  bool confident = false;   ///< match_score ≥ threshold (always true in kUngated)
+  std::vector<float> scores;  ///< g(c_t, r_j) for all j, when `keep_scores`
+};
+
+/// Not thread-safe: one session per stream. Many sessions may share a Model and a Reference across
+/// threads. Each frame is encoded at most once, and only if a scored clip will use it; memory stays bounded
+/// by the clip window, whatever the episode length.
+class RewardSession {
+ public:
+  explicit RewardSession(std::shared_ptr<const Reference> reference, const SessionOptions& options = {});
+  ~RewardSession();
+  RewardSession(RewardSession&&) noexcept;
+  RewardSession& operator=(RewardSession&&) noexcept;
+
+  /// Adds the next frame of the episode. A frame that is rejected (rarm::Error) leaves the session as it
+  /// was, so the caller may push a corrected frame.
+  Step push(const FrameView& frame);
+  /// Pushes a whole rollout at once, encoding its frames in batches; returns the same Steps as pushing them
+  /// one by one.
+  std::vector<Step> push_all(const std::vector<FrameView>& frames);
+  /// Starts a new episode: progress 0, frame history cleared. The reference stays.
+  void reset();
+
+  /// Pushes one frame into each session (vectorised environments), encoding all frames in one batch on
+  /// `pool`. All frames are checked before any session changes; a bad frame throws naming its index.
+  static std::vector<Step> push_batch(const std::vector<RewardSession*>& sessions,
+                                      const std::vector<FrameView>& frames, ThreadPool& pool);
+
+  float progress() const noexcept;
+  int64_t frames_seen() const noexcept;
+  /// Frames of this episode that went through the encoder (frames no scored clip uses are skipped).
+  int64_t frames_encoded() const noexcept;
+  const SessionOptions& options() const noexcept;
+  const Reference& reference() const noexcept;
+
+ private:
+  struct State;
+  std::unique_ptr<State> state_;
+};
+
+}  // namespace rarm

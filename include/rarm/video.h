@@ -1,0 +1,30 @@
+// SPDX-License-Identifier: Apache-2.0
+// Reading videos and image folders into RGB frames (OpenCV underneath; no OpenCV type leaks out).
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "rarm/frame.h"
+
+namespace rarm {
+
+/// One decoded frame, RGB, tightly packed.
+struct Image {
+  int width = 0;
+  int height = 0;
+  std::vector<uint8_t> rgb;
+
+  FrameView view() const { return FrameView{rgb.data(), width, height, 0, PixelFormat::kRGB}; }
+};
+
+/// All frames of a video file (anything OpenCV's VideoCapture opens) or of a folder of images (.png,
+/// .jpg, .jpeg, .bmp, .ppm, sorted by file name). Throws rarm::Error(kIo) naming the path if it cannot be
+/// read or holds no frame; frames of differing sizes are an error naming the frame.
+std::vector<Image> read_frames(const std::string& path);
+
+/// Views of `images`, valid while `images` lives.
+std::vector<FrameView> views_of(const std::vector<Image>& images);
+
+}  // namespace rarm

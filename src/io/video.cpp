@@ -1,0 +1,96 @@
+// SPDX-License-Identifier: Apache-2.0
+#include "rarm/video.h"
+
+#include <algorithm>
+#include <filesystem>
+
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <opencv2/videoio.hpp>
+
+#include "util/check.h"
+
+namespace rarm {
+namespace {
+
+namespace fs = std::filesystem;
+
+bool is_image_file(const fs::path& p) {
+  std::string ext = p.extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char ch) { return std::tolower(ch); });
+  return ext == ".png" || ext == ".jpg" || ext == ".jpeg" || ext == ".bmp" || ext == ".ppm";
+}
+
+// Appends a decoded BGR(A)/gray frame as RGB, checking it has the size of the frames before it.
+void append_rgb(const cv::Mat& decoded, const std::string& source, std::vector<Image>& out) {
+  cv::Mat rgb;
+  switch (decoded.channels()) {
+    case 1: cv::cvtColor(decoded, rgb, cv::COLOR_GRAY2RGB); break;
+    case 3: cv::cvtColor(decoded, rgb, cv::COLOR_BGR2RGB); break;
+    case 4: cv::cvtColor(decoded, rgb, cv::COLOR_BGRA2RGB); break;
+    default: fail(ErrorCode::kIo, source, ": frame ", out.size(), " has ", decoded.channels(), " channels");
+  }
+  RARM_CHECK(rgb.depth() == CV_8U, ErrorCode::kIo, source, ": frame ", out.size(),
+             " is not 8-bit per channel");
+  if (!out.empty()) {
+    RARM_CHECK(rgb.cols == out.front().width && rgb.rows == out.front().height, ErrorCode::kIo, source,
+               ": frame ", out.size(), " is ", rgb.cols, "×", rgb.rows, " but frame 0 is ",
+               out.front().width, "×", out.front().height);
+  }
+  Image image{rgb.cols, rgb.rows, {}};
+  image.rgb.resize(static_cast<size_t>(rgb.cols) * rgb.rows * 3);
+  for (int y = 0; y < rgb.rows; ++y) {
+    std::copy(rgb.ptr<uint8_t>(y), rgb.ptr<uint8_t>(y) + rgb.cols * 3, image.rgb.data() + y * rgb.cols * 3);
+  }
+  out.push_back(std::move(image));
+}
+
+std::vector<Image> read_folder(const fs::path& folder) {
+  std::vector<fs::path> files;
+  for (const auto& entry : fs::directory_iterator(folder)) {
+    if (entry.is_regular_file() && is_image_file(entry.path())) files.push_back(entry.path());
+  }
+  std::sort(files.begin(), files.end());
+  std::vector<Image> frames;
+  for (const fs::path& file : files) {
+    const cv::Mat decoded = cv::imread(file.string(), cv::IMREAD_UNCHANGED);
+    RARM_CHECK(!decoded.empty(), ErrorCode::kIo, file.string(), ": cannot decode image");
+    append_rgb(decoded, folder.string(), frames);
+  }
+  RARM_CHECK(!frames.empty(), ErrorCode::kIo, folder.string(),
+             ": folder holds no images (.png, .jpg, .jpeg, .bmp, .ppm)");
+  return frames;
+}
+
+std::vector<Image> read_video(const std::string& path) {
+  cv::VideoCapture capture(path);
+  RARM_CHECK(capture.isOpened(), ErrorCode::kIo, path, ": cannot open video");
+  std::vector<Image> frames;
+  for (cv::Mat decoded; capture.read(decoded);) append_rgb(decoded, path, frames);
+  RARM_CHECK(!frames.empty(), ErrorCode::kIo, path, ": video holds no frames");
+  return frames;
+}
+
+}  // namespace
+
+std::vector<Image> read_frames(const std::string& path) {
+  std::error_code ec;
+  const fs::file_status status = fs::status(path, ec);
+  RARM_CHECK(!ec && fs::exists(status), ErrorCode::kIo, path, ": no such file or folder");
+  try {
+    return fs::is_directory(status) ? read_folder(path) : read_video(path);
+  } catch (const cv::Exception& e) {
+    fail(ErrorCode::kIo, path, ": OpenCV cannot read it: ", e.what());
+  } catch (const fs::filesystem_error& e) {
+    fail(ErrorCode::kIo, path, ": ", e.what());
+  }
+}
+
+std::vector<FrameView> views_of(const std::vector<Image>& images) {
+  std::vector<FrameView> views;
+  views.reserve(images.size());
+  for (const Image& image : images) views.push_back(image.view());
+  return views;
+}
+
+}  // namespace rarm

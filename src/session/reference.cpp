@@ -1,0 +1,159 @@
+// SPDX-License-Identifier: Apache-2.0
+#include "rarm/reference.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "model/preprocess.h"
+#include "rarm/video.h"
+#include "session/reference_impl.h"
+#include "util/check.h"
+
+namespace rarm {
+namespace detail {
+
+std::vector<int64_t> clip_frame_indices(int64_t last, int clip_length, int stride) {
+  std::vector<int64_t> out(clip_length);
+  for (int t = 0; t < clip_length; ++t) out[t] = last - static_cast<int64_t>(clip_length - 1 - t) * stride;
+  return out;
+}
+
+QueryClip encode_query_clip(const ModelImpl& model, const std::vector<const Mat*>& pooled_frames,
+                            ThreadPool& pool) {
+  return model.comparator.query(model.clip_encoder.encode(pooled_frames, pool), pool);
+}
+
+}  // namespace detail
+
+namespace {
+
+// Frames encoded per batch: enough for large GEMMs, little enough to keep activations small.
+constexpr size_t kEncodeBatch = 8;
+
+float stddev_off_diagonal(const std::vector<float>& scores, int m) {
+  if (m < 2) return 0.0f;
+  double sum = 0, sum_sq = 0;
+  for (int i = 0; i < m; ++i) {
+    for (int j = 0; j < m; ++j) {
+      if (i == j) continue;
+      sum += scores[i * m + j];
+      sum_sq += static_cast<double>(scores[i * m + j]) * scores[i * m + j];
+    }
+  }
+  const double count = static_cast<double>(m) * (m - 1), mean = sum / count;
+  return static_cast<float>(std::sqrt(std::max(0.0, sum_sq / count - mean * mean)));
+}
+
+}  // namespace
+
+std::shared_ptr<const Reference> Reference::from_frames(std::shared_ptr<const Model> model,
+                                                        const std::vector<FrameView>& frames,
+                                                        const ReferenceOptions& options) {
+  RARM_CHECK(model != nullptr, ErrorCode::kArgument, "Reference needs a model (got a null pointer)");
+  const ModelConfig& c = model->config();
+  const int stride = options.frame_stride > 0 ? options.frame_stride : c.frame_stride;
+  RARM_CHECK(options.frame_stride >= 0, ErrorCode::kArgument, "frame_stride must be >= 0 (0 = the "
+             "model's default), got ", options.frame_stride);
+  RARM_CHECK(options.window_step >= 1, ErrorCode::kArgument, "window_step must be >= 1, got ",
+             options.window_step);
+  const int64_t span = static_cast<int64_t>(c.clip_length - 1) * stride;
+  RARM_CHECK(static_cast<int64_t>(frames.size()) > span, ErrorCode::kArgument, "the reference has ",
+             frames.size(), " frames; a clip of ", c.clip_length, " frames at stride ", stride,
+             " needs at least ", span + 1);
+  for (size_t f = 0; f < frames.size(); ++f) {
+    try {
+      validate_frame(frames[f]);
+    } catch (const Error& e) {
+      throw Error(e.code(), str_cat("reference frame ", f, ": ", e.what()));
+    }
+  }
+  const double slack = options.slack.value_or(c.gate_slack);
+  RARM_CHECK(std::isfinite(slack) && slack >= 0, ErrorCode::kArgument,
+             "slack must be finite and >= 0, got ", slack);
+
+  std::unique_ptr<ThreadPool> own_pool;
+  if (!options.pool) own_pool = std::make_unique<ThreadPool>(options.n_threads);
+  ThreadPool& pool = options.pool ? *options.pool : *own_pool;
+
+  auto impl = std::make_unique<detail::ReferenceImpl>();
+  impl->model = model;
+  impl->frame_count = static_cast<int>(frames.size());
+  impl->frame_stride = stride;
+  impl->window_step = options.window_step;
+  const detail::ModelImpl& m = model->impl();
+  const int64_t clips = (static_cast<int64_t>(frames.size()) - span - 1) / options.window_step + 1;
+  const int64_t total_work = static_cast<int64_t>(frames.size()) + clips;
+  auto report = [&](int64_t done) {
+    if (options.progress) options.progress(done, total_work);
+  };
+
+  std::vector<Mat> pooled;
+  for (size_t begin = 0; begin < frames.size(); begin += kEncodeBatch) {
+    const size_t end = std::min(frames.size(), begin + kEncodeBatch);
+    for (Mat& p : m.encode_frames({frames.begin() + begin, frames.begin() + end}, pool)) {
+      pooled.push_back(std::move(p));
+    }
+    report(static_cast<int64_t>(end));
+  }
+
+  std::vector<QueryClip> queries;
+  for (int64_t j = 0; j < clips; ++j) {
+    std::vector<const Mat*> clip;
+    for (int64_t f : detail::clip_frame_indices(j * options.window_step + span, c.clip_length, stride)) {
+      clip.push_back(&pooled[f]);
+    }
+    const Mat x = m.clip_encoder.encode(clip, pool);
+    queries.push_back(m.comparator.query(x, pool));
+    impl->clips.push_back(m.comparator.reference(x, pool));
+  }
+
+  std::vector<const ReferenceClip*> refs;
+  for (const ReferenceClip& r : impl->clips) refs.push_back(&r);
+  const int M = static_cast<int>(clips);
+  impl->self_scores.reserve(static_cast<size_t>(M) * M);
+  for (int i = 0; i < M; ++i) {
+    const std::vector<float> row = m.comparator.score_all(queries[i], refs, pool);
+    impl->self_scores.insert(impl->self_scores.end(), row.begin(), row.end());
+    report(static_cast<int64_t>(frames.size()) + i + 1);
+  }
+
+  impl->score_spread = stddev_off_diagonal(impl->self_scores, M);
+  const SlackUnit unit = options.slack_unit.value_or(c.gate_slack_unit);
+  impl->slack = static_cast<float>(unit == SlackUnit::kScore ? slack : slack * impl->score_spread);
+  for (int j = 0; j < M; ++j) {
+    const auto row = impl->self_scores.begin() + static_cast<ptrdiff_t>(j) * M;
+    impl->self_max.push_back(*std::max_element(row, row + M));
+    impl->thresholds.push_back(impl->self_max.back() - impl->slack);
+    impl->progress_labels.push_back(M == 1 ? 1.0f : static_cast<float>(j) / static_cast<float>(M - 1));
+  }
+  return std::shared_ptr<const Reference>(new Reference(std::move(impl)));
+}
+
+std::shared_ptr<const Reference> Reference::from_file(std::shared_ptr<const Model> model,
+                                                      const std::string& path,
+                                                      const ReferenceOptions& options) {
+  const std::vector<Image> images = read_frames(path);
+  try {
+    return from_frames(std::move(model), views_of(images), options);
+  } catch (const Error& e) {
+    throw Error(e.code(), path + ": " + e.what());
+  }
+}
+
+Reference::Reference(std::unique_ptr<detail::ReferenceImpl> impl) : impl_(std::move(impl)) {}
+Reference::~Reference() = default;
+
+const Model& Reference::model() const noexcept { return *impl_->model; }
+const std::shared_ptr<const Model>& Reference::model_ptr() const noexcept { return impl_->model; }
+int Reference::frame_count() const noexcept { return impl_->frame_count; }
+int Reference::clip_count() const noexcept { return impl_->clip_count(); }
+int Reference::frame_stride() const noexcept { return impl_->frame_stride; }
+int Reference::clip_start(int j) const noexcept { return j * impl_->window_step; }
+const std::vector<float>& Reference::progress_labels() const noexcept { return impl_->progress_labels; }
+const std::vector<float>& Reference::self_max() const noexcept { return impl_->self_max; }
+const std::vector<float>& Reference::thresholds() const noexcept { return impl_->thresholds; }
+float Reference::slack() const noexcept { return impl_->slack; }
+float Reference::score_spread() const noexcept { return impl_->score_spread; }
+const std::vector<float>& Reference::self_scores() const noexcept { return impl_->self_scores; }
+
+}  // namespace rarm

@@ -1,0 +1,38 @@
+// SPDX-License-Identifier: Apache-2.0
+// What a rarm::Reference holds.
+#pragma once
+
+#include <memory>
+#include <vector>
+
+#include "model/comparator.h"
+#include "model/model_impl.h"
+#include "rarm/reference.h"
+
+namespace rarm::detail {
+
+struct ReferenceImpl {
+  std::shared_ptr<const Model> model;
+  int frame_count = 0;
+  int frame_stride = 1;
+  int window_step = 1;
+  std::vector<ReferenceClip> clips;  // cached K/V of r_j
+  std::vector<float> progress_labels;
+  std::vector<float> self_max;
+  std::vector<float> thresholds;
+  std::vector<float> self_scores;  // M×M, row = query clip
+  float slack = 0.0f;
+  float score_spread = 0.0f;
+
+  const ModelImpl& model_impl() const { return model->impl(); }
+  int clip_count() const { return static_cast<int>(clips.size()); }
+};
+
+/// The frames of a clip ending at frame `last` with `stride`, oldest first.
+std::vector<int64_t> clip_frame_indices(int64_t last, int clip_length, int stride);
+
+/// Clip representation → Q(X) for scoring against a reference.
+QueryClip encode_query_clip(const ModelImpl& model, const std::vector<const Mat*>& pooled_frames,
+                            ThreadPool& pool);
+
+}  // namespace rarm::detail

@@ -1,0 +1,195 @@
+// SPDX-License-Identifier: Apache-2.0
+#include "rarm/session.h"
+
+#include <deque>
+#include <set>
+
+#include "model/preprocess.h"
+#include "session/progress_gate.h"
+#include "session/reference_impl.h"
+#include "util/check.h"
+
+namespace rarm {
+
+struct RewardSession::State {
+  std::shared_ptr<const Reference> reference;
+  SessionOptions options;
+  std::unique_ptr<ThreadPool> own_pool;
+  ProgressGate gate;
+  int64_t frames_seen = 0;
+  int64_t frames_encoded = 0;
+  // Pooled tokens of the frames a future scored clip still needs, oldest first.
+  std::deque<std::pair<int64_t, Mat>> history;
+
+  State(std::shared_ptr<const Reference> ref, const SessionOptions& opts)
+      : reference(std::move(ref)),
+        options(opts),
+        gate(reference->progress_labels(), reference->thresholds(), opts.mode) {}
+
+  const detail::ReferenceImpl& ref() const { return reference->impl(); }
+  const ModelConfig& config() const { return reference->model().config(); }
+  ThreadPool& pool() { return options.pool ? *options.pool : *own_pool; }
+  int64_t span() const { return static_cast<int64_t>(config().clip_length - 1) * ref().frame_stride; }
+
+  bool is_scored(int64_t t) const { return t >= span() && (t - span()) % options.score_every == 0; }
+  // Whether frame t belongs to a clip that will be scored (now or later).
+  bool is_needed(int64_t t) const {
+    for (int k = 0; k < config().clip_length; ++k) {
+      if (is_scored(t + static_cast<int64_t>(k) * ref().frame_stride)) return true;
+    }
+    return false;
+  }
+
+  // Scores frame t (pooled = its tokens, empty when not needed) and commits it. Everything that can
+  // throw happens before the state changes.
+  Step advance(Mat pooled, ThreadPool& compute) {
+    const int64_t t = frames_seen;
+    Step step;
+    step.frame_index = t;
+    if (is_scored(t)) {
+      std::vector<const Mat*> clip;
+      for (int64_t f : detail::clip_frame_indices(t, config().clip_length, ref().frame_stride)) {
+        clip.push_back(f == t ? &pooled : find(f));
+      }
+      const QueryClip query = detail::encode_query_clip(ref().model_impl(), clip, compute);
+      std::vector<const ReferenceClip*> refs;
+      for (const ReferenceClip& r : ref().clips) refs.push_back(&r);
+      std::vector<float> row = ref().model_impl().comparator.score_all(query, refs, compute);
+      gate.score(row.data(), step);  // the last call that can throw; it changes nothing when it does
+      if (options.keep_scores) step.scores = std::move(row);
+    } else {
+      gate.skip(step);
+    }
+    if (pooled.size()) {
+      history.emplace_back(t, std::move(pooled));
+      ++frames_encoded;
+    }
+    while (!history.empty() && history.front().first < t + 1 - span()) history.pop_front();
+    ++frames_seen;
+    return step;
+  }
+
+  const Mat* find(int64_t frame) const {
+    for (const auto& [index, tokens] : history) {
+      if (index == frame) return &tokens;
+    }
+    fail(ErrorCode::kInternal, "frame ", frame, " was not kept for its clip");
+  }
+};
+
+namespace {
+
+void validate_options(const SessionOptions& o) {
+  RARM_CHECK(o.score_every >= 1, ErrorCode::kArgument, "score_every must be >= 1, got ", o.score_every);
+  RARM_CHECK(o.pool || o.n_threads >= 1, ErrorCode::kArgument, "n_threads must be >= 1, got ",
+             o.n_threads);
+}
+
+void validate_numbered(const FrameView& frame, size_t index, const char* what) {
+  try {
+    validate_frame(frame);
+  } catch (const Error& e) {
+    throw Error(e.code(), str_cat(what, " ", index, ": ", e.what()));
+  }
+}
+
+}  // namespace
+
+RewardSession::RewardSession(std::shared_ptr<const Reference> reference, const SessionOptions& options) {
+  RARM_CHECK(reference != nullptr, ErrorCode::kArgument, "RewardSession needs a reference (got null)");
+  validate_options(options);
+  state_ = std::make_unique<State>(std::move(reference), options);
+  if (!options.pool) state_->own_pool = std::make_unique<ThreadPool>(options.n_threads);
+}
+
+RewardSession::~RewardSession() = default;
+RewardSession::RewardSession(RewardSession&&) noexcept = default;
+RewardSession& RewardSession::operator=(RewardSession&&) noexcept = default;
+
+Step RewardSession::push(const FrameView& frame) {
+  State& s = *state_;
+  validate_frame(frame);
+  Mat pooled;
+  if (s.is_needed(s.frames_seen)) pooled = s.ref().model_impl().encode_frame(frame, s.pool());
+  return s.advance(std::move(pooled), s.pool());
+}
+
+std::vector<Step> RewardSession::push_all(const std::vector<FrameView>& frames) {
+  State& s = *state_;
+  for (size_t f = 0; f < frames.size(); ++f) validate_numbered(frames[f], f, "frame");
+  // Encode every needed frame first, in batches, then step through the rollout.
+  std::vector<FrameView> needed;
+  std::vector<size_t> needed_index;
+  for (size_t f = 0; f < frames.size(); ++f) {
+    if (s.is_needed(s.frames_seen + static_cast<int64_t>(f))) {
+      needed.push_back(frames[f]);
+      needed_index.push_back(f);
+    }
+  }
+  std::vector<Mat> pooled(frames.size());
+  constexpr size_t kBatch = 8;
+  for (size_t begin = 0; begin < needed.size(); begin += kBatch) {
+    const size_t end = std::min(needed.size(), begin + kBatch);
+    std::vector<Mat> batch = s.ref().model_impl().encode_frames(
+        {needed.begin() + begin, needed.begin() + end}, s.pool());
+    for (size_t i = begin; i < end; ++i) pooled[needed_index[i]] = std::move(batch[i - begin]);
+  }
+  std::vector<Step> steps;
+  for (Mat& p : pooled) steps.push_back(s.advance(std::move(p), s.pool()));
+  return steps;
+}
+
+std::vector<Step> RewardSession::push_batch(const std::vector<RewardSession*>& sessions,
+                                            const std::vector<FrameView>& frames, ThreadPool& pool) {
+  RARM_CHECK(sessions.size() == frames.size(), ErrorCode::kArgument, "push_batch got ", sessions.size(),
+             " sessions but ", frames.size(), " frames");
+  std::set<const RewardSession*> distinct;
+  for (size_t i = 0; i < sessions.size(); ++i) {
+    RARM_CHECK(sessions[i] != nullptr, ErrorCode::kArgument, "push_batch: session ", i, " is null");
+    RARM_CHECK(distinct.insert(sessions[i]).second, ErrorCode::kArgument, "push_batch: session ", i,
+               " appears twice");
+    validate_numbered(frames[i], i, "frame of session");
+  }
+  // Frames are batched per model: sessions may be rewarded against references of different models.
+  std::vector<Mat> pooled(sessions.size());
+  std::vector<size_t> pending;
+  for (size_t i = 0; i < sessions.size(); ++i) {
+    if (sessions[i]->state_->is_needed(sessions[i]->state_->frames_seen)) pending.push_back(i);
+  }
+  while (!pending.empty()) {
+    const detail::ModelImpl* model = &sessions[pending.front()]->state_->ref().model_impl();
+    std::vector<FrameView> batch;
+    std::vector<size_t> members, rest;
+    for (size_t i : pending) {
+      if (&sessions[i]->state_->ref().model_impl() == model) {
+        batch.push_back(frames[i]);
+        members.push_back(i);
+      } else {
+        rest.push_back(i);
+      }
+    }
+    std::vector<Mat> encoded = model->encode_frames(batch, pool);
+    for (size_t k = 0; k < members.size(); ++k) pooled[members[k]] = std::move(encoded[k]);
+    pending = std::move(rest);
+  }
+  std::vector<Step> steps;
+  for (size_t i = 0; i < sessions.size(); ++i) {
+    steps.push_back(sessions[i]->state_->advance(std::move(pooled[i]), pool));
+  }
+  return steps;
+}
+
+void RewardSession::reset() {
+  state_->gate.reset();
+  state_->history.clear();
+  state_->frames_seen = 0;
+  state_->frames_encoded = 0;
+}
+
+float RewardSession::progress() const noexcept { return state_->gate.progress(); }
+int64_t RewardSession::frames_seen() const noexcept { return state_->frames_seen; }
+int64_t RewardSession::frames_encoded() const noexcept { return state_->frames_encoded; }
+const SessionOptions& RewardSession::options() const noexcept { return state_->options; }
+const Reference& RewardSession::reference() const noexcept { return *state_->reference; }
+
+}  // namespace rarm

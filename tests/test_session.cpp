@@ -1,0 +1,273 @@
+// SPDX-License-Identifier: Apache-2.0
+// Reference and RewardSession on the tiny model: streaming equals batch, frames encoded only when used,
+// thread counts and shared use, bad frames, reset.
+#include <cmath>
+#include <thread>
+
+#include <gtest/gtest.h>
+
+#include "rarm/error.h"
+#include "rarm/reference.h"
+#include "rarm/session.h"
+
+namespace rarm {
+namespace {
+
+const std::string kTinyModel = std::string(RARM_TEST_DATA_DIR) + "/tiny_model.safetensors";
+
+// A square moving left to right over a gradient: `count` RGB frames of 48×40, offset by `shift` pixels.
+std::vector<std::vector<uint8_t>> moving_square(int count, int shift = 0) {
+  const int w = 48, h = 40;
+  std::vector<std::vector<uint8_t>> frames;
+  for (int t = 0; t < count; ++t) {
+    std::vector<uint8_t> rgb(w * h * 3);
+    for (int y = 0; y < h; ++y) {
+      for (int x = 0; x < w; ++x) {
+        const bool square = x >= shift + 2 * t && x < shift + 2 * t + 10 && y >= 15 && y < 25;
+        uint8_t* p = &rgb[(y * w + x) * 3];
+        p[0] = square ? 230 : static_cast<uint8_t>(40 + 3 * x);
+        p[1] = square ? 200 : static_cast<uint8_t>(60 + 4 * y);
+        p[2] = square ? 30 : 120;
+      }
+    }
+    frames.push_back(std::move(rgb));
+  }
+  return frames;
+}
+
+std::vector<FrameView> views(const std::vector<std::vector<uint8_t>>& frames) {
+  std::vector<FrameView> out;
+  for (const auto& f : frames) out.push_back({f.data(), 48, 40, 0, PixelFormat::kRGB});
+  return out;
+}
+
+void expect_same_steps(const std::vector<Step>& a, const std::vector<Step>& b) {
+  ASSERT_EQ(a.size(), b.size());
+  for (size_t i = 0; i < a.size(); ++i) {
+    SCOPED_TRACE("step " + std::to_string(i));
+    EXPECT_EQ(a[i].frame_index, b[i].frame_index);
+    EXPECT_EQ(a[i].scored, b[i].scored);
+    EXPECT_EQ(a[i].reward, b[i].reward);
+    EXPECT_EQ(a[i].progress, b[i].progress);
+    EXPECT_EQ(a[i].matched_clip, b[i].matched_clip);
+    EXPECT_EQ(a[i].confident, b[i].confident);
+    EXPECT_EQ(a[i].scores, b[i].scores);
+    if (a[i].scored) {
+      EXPECT_EQ(a[i].match_score, b[i].match_score);
+    }
+  }
+}
+
+class SessionTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    model_ = Model::load(kTinyModel);
+    reference_frames_ = moving_square(16);
+    reference_ = Reference::from_frames(model_, views(reference_frames_));
+    rollout_frames_ = moving_square(20, 3);
+  }
+  std::vector<Step> push_each(RewardSession& session) {
+    std::vector<Step> steps;
+    for (const FrameView& f : views(rollout_frames_)) steps.push_back(session.push(f));
+    return steps;
+  }
+
+  std::shared_ptr<const Model> model_;
+  std::vector<std::vector<uint8_t>> reference_frames_, rollout_frames_;
+  std::shared_ptr<const Reference> reference_;
+};
+
+TEST_F(SessionTest, ReferenceLabelsThresholdsAndCalibration) {
+  // Tiny model: clips of 3 frames at stride 2 → a clip spans 5 frames; 16 frames give 12 clips.
+  EXPECT_EQ(reference_->frame_stride(), 2);
+  ASSERT_EQ(reference_->clip_count(), 12);
+  const int M = reference_->clip_count();
+  EXPECT_EQ(reference_->progress_labels().front(), 0.0f);
+  EXPECT_EQ(reference_->progress_labels().back(), 1.0f);
+  EXPECT_FLOAT_EQ(reference_->progress_labels()[3], 3.0f / 11);
+  EXPECT_FLOAT_EQ(reference_->slack(), 0.5f);  // the tiny model's default, in score units
+  for (int j = 0; j < M; ++j) {
+    float row_max = -INFINITY;
+    for (int k = 0; k < M; ++k) row_max = std::max(row_max, reference_->self_scores()[j * M + k]);
+    EXPECT_EQ(reference_->self_max()[j], row_max);
+    EXPECT_FLOAT_EQ(reference_->thresholds()[j], row_max - 0.5f);
+  }
+  EXPECT_GT(reference_->score_spread(), 0.0f);
+  ReferenceOptions spread;
+  spread.slack = 2.0;
+  spread.slack_unit = SlackUnit::kSpread;
+  const auto scaled = Reference::from_frames(model_, views(reference_frames_), spread);
+  EXPECT_FLOAT_EQ(scaled->slack(), 2.0f * scaled->score_spread());
+}
+
+TEST_F(SessionTest, ReplayingTheReferenceReproducesItsSelfScores) {
+  SessionOptions options;
+  options.keep_scores = true;
+  RewardSession session(reference_, options);
+  const int M = reference_->clip_count();
+  for (const FrameView& f : views(reference_frames_)) {
+    const Step step = session.push(f);
+    if (!step.scored) continue;
+    const int j = static_cast<int>(step.frame_index) - 4;  // the clip ending here is reference clip j
+    const std::vector<float> row(reference_->self_scores().begin() + j * M,
+                                 reference_->self_scores().begin() + (j + 1) * M);
+    EXPECT_EQ(step.scores, row) << "frame " << step.frame_index;
+  }
+}
+
+TEST_F(SessionTest, TooShortReferenceNamesTheNeed) {
+  const auto frames = moving_square(4);
+  try {
+    Reference::from_frames(model_, views(frames));
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ErrorCode::kArgument);
+    EXPECT_NE(std::string(e.what()).find("has 4 frames; a clip of 3 frames at stride 2 needs at least 5"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
+TEST_F(SessionTest, StreamingEqualsBatch) {
+  SessionOptions options;
+  options.keep_scores = true;
+  RewardSession streaming(reference_, options), batch(reference_, options);
+  expect_same_steps(push_each(streaming), batch.push_all(views(rollout_frames_)));
+}
+
+TEST_F(SessionTest, ScoresEveryKthFrameAndEncodesOnlyWhatClipsUse) {
+  SessionOptions options;
+  options.score_every = 4;
+  RewardSession session(reference_, options);
+  const std::vector<Step> steps = push_each(session);
+  for (const Step& s : steps) {
+    const bool due = s.frame_index >= 4 && (s.frame_index - 4) % 4 == 0;
+    EXPECT_EQ(s.scored, due) << s.frame_index;
+    if (!s.scored) {
+      EXPECT_EQ(s.reward, 0.0f);
+    }
+  }
+  // Scored at 4, 8, 12, 16 (and next at 20) with clips {t−4, t−2, t}: only the even frames 0…18 are
+  // encoded; the odd ones belong to no scored clip.
+  EXPECT_EQ(session.frames_encoded(), 10);
+  EXPECT_EQ(session.frames_seen(), 20);
+}
+
+TEST_F(SessionTest, ProgressIsMonotoneAndBinaryRewardsCountIncreases) {
+  RewardSession session(reference_);
+  float previous = 0;
+  int increases = 0;
+  float total = 0;
+  for (const Step& s : push_each(session)) {
+    EXPECT_GE(s.progress, previous);
+    increases += s.progress > previous;
+    total += s.reward;
+    previous = s.progress;
+  }
+  EXPECT_EQ(total, static_cast<float>(increases));
+}
+
+TEST_F(SessionTest, SameResultsForOneAndTwoThreads) {
+  SessionOptions one, two;
+  one.keep_scores = two.keep_scores = true;
+  two.n_threads = 2;
+  ReferenceOptions two_threads;
+  two_threads.n_threads = 2;
+  RewardSession a(reference_, one);
+  RewardSession b(Reference::from_frames(model_, views(reference_frames_), two_threads), two);
+  expect_same_steps(push_each(a), push_each(b));
+}
+
+TEST_F(SessionTest, SessionsSharingModelAndReferenceRunConcurrently) {
+  SessionOptions options;
+  options.keep_scores = true;
+  RewardSession sequential(reference_, options);
+  const std::vector<Step> expected = push_each(sequential);
+  constexpr int kThreads = 4;
+  std::vector<std::vector<Step>> results(kThreads);
+  std::vector<std::thread> threads;
+  for (int i = 0; i < kThreads; ++i) {
+    threads.emplace_back([&, i] {
+      RewardSession session(reference_, options);
+      results[i] = push_each(session);
+    });
+  }
+  for (auto& t : threads) t.join();
+  for (const auto& r : results) expect_same_steps(r, expected);
+}
+
+TEST_F(SessionTest, PushBatchEqualsIndividualPushes) {
+  SessionOptions options;
+  options.keep_scores = true;
+  options.score_every = 3;
+  const auto other_rollout = moving_square(20, 9);
+  RewardSession a(reference_, options), b(reference_, options);
+  RewardSession solo_a(reference_, options), solo_b(reference_, options);
+  ThreadPool pool(2);
+  const auto va = views(rollout_frames_), vb = views(other_rollout);
+  for (size_t t = 0; t < va.size(); ++t) {
+    const std::vector<Step> batch = RewardSession::push_batch({&a, &b}, {va[t], vb[t]}, pool);
+    expect_same_steps({batch[0], batch[1]}, {solo_a.push(va[t]), solo_b.push(vb[t])});
+  }
+}
+
+TEST_F(SessionTest, PushBatchRejectsBadInputBeforeChangingAnySession) {
+  RewardSession a(reference_), b(reference_);
+  ThreadPool pool(1);
+  const auto v = views(rollout_frames_);
+  EXPECT_THROW(RewardSession::push_batch({&a, &a}, {v[0], v[1]}, pool), Error);
+  EXPECT_THROW(RewardSession::push_batch({&a}, {v[0], v[1]}, pool), Error);
+  try {
+    RewardSession::push_batch({&a, &b}, {v[0], FrameView{}}, pool);
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("frame of session 1"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(a.frames_seen(), 0);
+  EXPECT_EQ(b.frames_seen(), 0);
+}
+
+TEST_F(SessionTest, RejectedFrameLeavesTheSessionUsable) {
+  SessionOptions options;
+  options.keep_scores = true;
+  RewardSession clean(reference_, options), disturbed(reference_, options);
+  const std::vector<Step> expected = push_each(clean);
+  const auto v = views(rollout_frames_);
+  std::vector<Step> steps;
+  for (size_t t = 0; t < v.size(); ++t) {
+    if (t == 6) {
+      EXPECT_THROW(disturbed.push(FrameView{nullptr, 48, 40, 0, PixelFormat::kRGB}), Error);
+      EXPECT_THROW(disturbed.push(FrameView{v[t].data, 48, 40, 100, PixelFormat::kRGB}), Error);
+      EXPECT_THROW(disturbed.push(FrameView{v[t].data, 0, 40, 0, PixelFormat::kRGB}), Error);
+    }
+    steps.push_back(disturbed.push(v[t]));
+  }
+  expect_same_steps(steps, expected);
+}
+
+TEST_F(SessionTest, ResetStartsANewEpisode) {
+  SessionOptions options;
+  options.keep_scores = true;
+  RewardSession session(reference_, options);
+  const std::vector<Step> first = push_each(session);
+  session.reset();
+  EXPECT_EQ(session.progress(), 0.0f);
+  EXPECT_EQ(session.frames_seen(), 0);
+  expect_same_steps(push_each(session), first);
+}
+
+TEST_F(SessionTest, BadOptionsAreRejected) {
+  SessionOptions options;
+  options.score_every = 0;
+  EXPECT_THROW(RewardSession(reference_, options), Error);
+  EXPECT_THROW(RewardSession(nullptr), Error);
+  ReferenceOptions ref_options;
+  ref_options.window_step = 0;
+  EXPECT_THROW(Reference::from_frames(model_, views(reference_frames_), ref_options), Error);
+  ref_options.window_step = 1;
+  ref_options.slack = -1.0;
+  EXPECT_THROW(Reference::from_frames(model_, views(reference_frames_), ref_options), Error);
+}
+
+}  // namespace
+}  // namespace rarm
