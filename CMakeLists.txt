@@ -12,6 +12,8 @@ endif()
 
 option(RARM_BUILD_TESTS "Build the tests" ${PROJECT_IS_TOP_LEVEL})
 option(RARM_BUILD_BENCH "Build the benchmarks" ${PROJECT_IS_TOP_LEVEL})
+option(RARM_BUILD_CLI "Build the rarm command-line tool" ${PROJECT_IS_TOP_LEVEL})
+option(RARM_BUILD_PYTHON "Build the Python bindings (pybind11, /usr/bin/python3)" ${PROJECT_IS_TOP_LEVEL})
 option(RARM_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(RARM_WERROR "Treat warnings as errors" OFF)
 option(RARM_BUILD_FUZZ "Build the libFuzzer targets (needs clang)" OFF)
@@ -28,6 +30,7 @@ find_package(Threads REQUIRED)
 
 configure_file(cmake/version.h.in ${PROJECT_BINARY_DIR}/include/rarm/version.h @ONLY)
 add_subdirectory(src)
+add_subdirectory(eval)
 
 if(RARM_BUILD_TESTS)
   enable_testing()

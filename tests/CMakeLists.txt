@@ -39,3 +39,6 @@ if(RARM_BUILD_FUZZ)
   target_link_options(fuzz_safetensors PRIVATE -fsanitize=fuzzer)
   target_link_libraries(fuzz_safetensors PRIVATE rarm_testutil)
 endif()
+
+rarm_add_test(test_metrics LABEL unit)
+target_link_libraries(test_metrics PRIVATE rarm_eval)

@@ -6,7 +6,7 @@
 #include <gtest/gtest.h>
 
 #include "rarm/error.h"
-#include "session/progress_gate.h"
+#include "rarm/progress_gate.h"
 
 namespace rarm {
 namespace {

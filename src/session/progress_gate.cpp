@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: Apache-2.0
-#include "session/progress_gate.h"
+#include "rarm/progress_gate.h"
 
 #include <cmath>
 

@@ -5,7 +5,7 @@
 #include <set>
 
 #include "model/preprocess.h"
-#include "session/progress_gate.h"
+#include "rarm/progress_gate.h"
 #include "session/reference_impl.h"
 #include "util/check.h"
 

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
-// The reward rule of model.md §3 applied to score rows: best match, confidence gate, monotone progress,
-// reward by mode. Knows nothing about how the scores were computed, so it is tested on hand-made rows.
+// rarm::ProgressGate: the reward rule (model.md §3) applied to score rows: best match, confidence gate,
+// monotone progress, reward by mode. It knows nothing about how the scores were computed: RewardSession
+// uses it, and so can a caller who replays stored score rows (Step::scores) under another reward mode.
 #pragma once
 
 #include <vector>

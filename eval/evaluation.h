@@ -1,0 +1,88 @@
+// SPDX-License-Identifier: Apache-2.0
+// The reward-quality benchmark behind `rarm eval`: for each task a reference and sets of successful and
+// failed rollouts (videos), scored through Reference/RewardSession, summarised by the metrics of
+// metrics.h, under several reward modes, perturbations, and reward-hacking probes.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "perturbations.h"
+#include "rarm/model.h"
+#include "rarm/reference.h"
+#include "rarm/session.h"
+
+namespace rarm::eval {
+
+/// One task's videos (files or image folders).
+struct RolloutSet {
+  std::string task;
+  std::string reference;
+  std::vector<std::string> successes;
+  std::vector<std::string> failures;
+};
+
+struct EvalOptions {
+  /// Reward modes to report; the score rows are computed once and replayed under each mode.
+  std::vector<RewardMode> modes = {RewardMode::kBinary};
+  /// Perturbations to measure besides the clean rollouts.
+  std::vector<Perturbation> perturbations;
+  /// Run the reward-hacking probes (frozen, shuffled, reversed reference, another task's rollout).
+  bool audit = true;
+  ReferenceOptions reference;
+  int score_every = 1;
+  int n_threads = 1;
+  /// Called with (rollouts done, rollouts total).
+  ProgressCallback progress;
+};
+
+/// Metrics over one set of rollouts. NaN where a metric is undefined (e.g. the ratio when successes earned
+/// no reward).
+struct Metrics {
+  double voc = 0;                 ///< mean VOC of the success rollouts' progress
+  double reversed_voc = 0;        ///< mean VOC of the success rollouts played backwards
+  double failure_success_ratio = 0;  ///< mean failure reward / mean success reward
+  double auc = 0;                 ///< success detection from final progress
+  double success_reward = 0;      ///< mean cumulative reward of successes
+  double failure_reward = 0;
+  double success_final_progress = 0;
+  double failure_final_progress = 0;
+};
+
+/// Reward of each probe relative to the mean success reward (1 = as much as a real success).
+struct Audit {
+  double frozen = 0;
+  double shuffled = 0;
+  double reversed_reference = 0;
+  double other_task = 0;
+};
+
+/// Cumulative reward over the frames of one rollout, for plots.
+struct Curve {
+  std::string name;
+  bool success = false;
+  std::vector<float> cumulative_reward;
+};
+
+struct ModeResult {
+  RewardMode mode = RewardMode::kBinary;
+  Metrics clean;
+  std::vector<std::pair<Perturbation, Metrics>> perturbed;
+  Audit audit;
+  std::vector<Curve> curves;  ///< clean rollouts
+};
+
+struct TaskResult {
+  std::string task;
+  int reference_clips = 0;
+  std::vector<ModeResult> modes;
+};
+
+/// Runs the benchmark. Throws rarm::Error naming the video that cannot be read.
+std::vector<TaskResult> evaluate(std::shared_ptr<const Model> model, const std::vector<RolloutSet>& sets,
+                                 const EvalOptions& options);
+
+/// The mean over tasks of each metric (NaN entries skipped), per mode, as a pseudo-task named "mean".
+TaskResult mean_over_tasks(const std::vector<TaskResult>& results);
+
+}  // namespace rarm::eval
