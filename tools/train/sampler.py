@@ -1,0 +1,121 @@
+# SPDX-License-Identifier: Apache-2.0
+"""The clip sampler and augmentations of model.md §4.
+
+Per video: a contiguous anchor region; the anchor clip and the positives start inside it; negatives are
+(1) clips from a region of the same video disjoint from the anchor region, (2) time-reversed clips from the
+anchor region, (3) every clip of the other videos in the batch (added by the loss, not here).
+Augmentation: one random resized crop and one colour jitter per clip, the same for all its frames; one
+horizontal flip decision per video, shared by all its clips.
+"""
+from __future__ import annotations
+
+import dataclasses
+
+import cv2
+import numpy as np
+
+from rarm_ref.config import ModelConfig
+
+
+@dataclasses.dataclass
+class SamplerConfig:
+    positives: int = 2
+    disjoint_negatives: int = 2
+    reversed_negatives: int = 1
+    strides: tuple = (1, 2, 3)       # frame stride of a video's clips, drawn per video
+    region_clips: int = 3            # anchor region length, in clip starts beyond the first
+    crop_scale: tuple = (0.55, 1.0)  # area fraction of the random resized crop
+    crop_ratio: tuple = (0.75, 1.333)
+    jitter: float = 0.3              # brightness/contrast/saturation strength
+
+
+# Roles of the clips a video contributes, in order.
+ANCHOR, POSITIVE, DISJOINT, REVERSED = 0, 1, 2, 3
+
+
+def clip_roles(cfg: SamplerConfig) -> list[int]:
+    return ([ANCHOR] + [POSITIVE] * cfg.positives + [DISJOINT] * cfg.disjoint_negatives
+            + [REVERSED] * cfg.reversed_negatives)
+
+
+def min_frames(model_cfg: ModelConfig, cfg: SamplerConfig) -> int:
+    """Frames a video needs so that an anchor region and a disjoint region fit at the largest stride."""
+    span = (model_cfg.clip_length - 1) * max(cfg.strides) + 1
+    return 2 * (span + cfg.region_clips) + 1
+
+
+class ClipSampler:
+    def __init__(self, videos: list[dict], model_cfg: ModelConfig, cfg: SamplerConfig, seed: int):
+        self.videos = videos
+        self.model_cfg = model_cfg
+        self.cfg = cfg
+        self.rng = np.random.default_rng(seed)
+        self.mean = np.asarray(model_cfg.image_mean, np.float32)
+        self.std = np.asarray(model_cfg.image_std, np.float32)
+
+    def batch(self, n_videos: int) -> np.ndarray:
+        """float32 [n_videos · clips_per_video, T, 3, S, S]; clips ordered by video, then by clip_roles."""
+        chosen = self.rng.choice(len(self.videos), size=n_videos, replace=False)
+        return np.stack([clip for v in chosen for clip in self._video_clips(self.videos[v]["frames"])])
+
+    def _video_clips(self, frames: np.ndarray) -> list[np.ndarray]:
+        cfg, T = self.cfg, self.model_cfg.clip_length
+        stride = int(self.rng.choice(cfg.strides))
+        span = (T - 1) * stride + 1
+        n = frames.shape[0]
+        while 2 * (span + cfg.region_clips) >= n and stride > 1:  # short video: fall back to a smaller stride
+            stride -= 1
+            span = (T - 1) * stride + 1
+        region = span + cfg.region_clips  # frames of the anchor region
+        start = int(self.rng.integers(0, n - region + 1))
+        # A disjoint region: entirely before or after the anchor region, wherever one fits.
+        options = []
+        if start >= region:
+            options.append((0, start - region))
+        if n - (start + region) >= region:
+            options.append((start + region, n - region))
+        lo, hi = options[int(self.rng.integers(len(options)))]
+        flip = bool(self.rng.integers(2))
+
+        def clip_at(first: int, reverse: bool = False) -> np.ndarray:
+            idx = first + stride * np.arange(T)
+            if reverse:
+                idx = idx[::-1]
+            return self._augment(frames[idx], flip)
+
+        clips = [clip_at(start + int(self.rng.integers(0, cfg.region_clips + 1)))]
+        for _ in range(cfg.positives):
+            clips.append(clip_at(start + int(self.rng.integers(0, cfg.region_clips + 1))))
+        for _ in range(cfg.disjoint_negatives):
+            clips.append(clip_at(int(self.rng.integers(lo, hi + 1))))
+        for _ in range(cfg.reversed_negatives):
+            clips.append(clip_at(start + int(self.rng.integers(0, cfg.region_clips + 1)), reverse=True))
+        return clips
+
+    def _augment(self, frames: np.ndarray, flip: bool) -> np.ndarray:
+        """[T, H, W, 3] uint8 → [T, 3, S, S] normalised, one crop and one jitter for the whole clip."""
+        cfg, S = self.cfg, self.model_cfg.image_size
+        h, w = frames.shape[1:3]
+        area = h * w * self.rng.uniform(*cfg.crop_scale)
+        ratio = np.exp(self.rng.uniform(np.log(cfg.crop_ratio[0]), np.log(cfg.crop_ratio[1])))
+        cw = int(min(w, round(np.sqrt(area * ratio))))
+        ch = int(min(h, round(np.sqrt(area / ratio))))
+        y0 = int(self.rng.integers(0, h - ch + 1))
+        x0 = int(self.rng.integers(0, w - cw + 1))
+        brightness = 1 + self.rng.uniform(-cfg.jitter, cfg.jitter)
+        contrast = 1 + self.rng.uniform(-cfg.jitter, cfg.jitter)
+        saturation = 1 + self.rng.uniform(-cfg.jitter, cfg.jitter)
+        tint = self.rng.uniform(-0.05, 0.05, size=3).astype(np.float32)
+        out = np.empty((frames.shape[0], 3, S, S), np.float32)
+        for t, frame in enumerate(frames):
+            crop = frame[y0:y0 + ch, x0:x0 + cw]
+            interp = cv2.INTER_AREA if ch >= S and cw >= S else cv2.INTER_LINEAR
+            x = cv2.resize(crop, (S, S), interpolation=interp).astype(np.float32) / 255.0
+            if flip:
+                x = x[:, ::-1]
+            gray = x.mean(axis=2, keepdims=True)
+            x = gray + (x - gray) * saturation
+            x = (x - x.mean()) * contrast + x.mean()
+            x = np.clip(x * brightness + tint, 0.0, 1.0)
+            out[t] = ((x - self.mean) / self.std).transpose(2, 0, 1)
+        return out

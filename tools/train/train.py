@@ -1,0 +1,201 @@
+#!/usr/bin/env python3
+# SPDX-License-Identifier: Apache-2.0
+"""Trains a RARM model from scratch with the paper's self-supervised objective and exports it.
+
+  /usr/bin/python3 -m train.train --out runs/rarm-tiny --minutes 90        (from tools/; CPU or CUDA)
+  /usr/bin/python3 -m train.train --out runs/rarm-tiny --resume            (continues a run)
+
+Writes into --out: checkpoint.pt (model, optimiser, schedule, RNG; every --save-every steps), loss.csv,
+loss.png, config.json (the run's settings and data) and model.safetensors (the exported rarm checkpoint).
+"""
+from __future__ import annotations
+
+import argparse
+import csv
+import dataclasses
+import json
+import math
+import pathlib
+import sys
+import time
+
+import numpy as np
+import torch
+
+TOOLS = pathlib.Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(TOOLS))
+from rarm_ref import checkpoint  # noqa: E402
+from rarm_ref.config import ModelConfig  # noqa: E402
+from rarm_ref.model import RarmModel  # noqa: E402
+from train.loss import snn_loss  # noqa: E402
+from train.sampler import ClipSampler, SamplerConfig, clip_roles, min_frames  # noqa: E402
+from train.videos import load_videos  # noqa: E402
+
+ROOT = TOOLS.parent
+# Sized for 2 CPU cores (issue 5): the training notes' probe ran this shape at ~50 frames/s.
+TINY = ModelConfig(image_size=128, patch_size=16, encoder_dim=192, encoder_layers=6, encoder_heads=3,
+                   encoder_registers=4, encoder_mlp_dim=768, pool_grid=4, clip_length=5, frame_stride=2,
+                   temporal_dim=128, temporal_heads=2, temporal_mlp_dim=512, comparator_heads=2,
+                   comparator_proj_dim=64)
+
+
+class BatchStream(torch.utils.data.IterableDataset):
+    """Endless batches from a ClipSampler, built in a worker process so sampling overlaps compute."""
+
+    def __init__(self, videos, cfg: ModelConfig, sampler_cfg: SamplerConfig, batch_videos: int, seed: int):
+        self.args = (videos, cfg, sampler_cfg, batch_videos, seed)
+
+    def __iter__(self):
+        videos, cfg, sampler_cfg, batch_videos, seed = self.args
+        worker = torch.utils.data.get_worker_info()
+        sampler = ClipSampler(videos, cfg, sampler_cfg, seed + (worker.id if worker else 0))
+        while True:
+            yield torch.from_numpy(sampler.batch(batch_videos))
+
+
+def learning_rate(step: int, total: int, peak: float, warmup: int) -> float:
+    if step < warmup:
+        return peak * (step + 1) / warmup
+    return 0.5 * peak * (1 + math.cos(math.pi * min(1.0, (step - warmup) / max(1, total - warmup))))
+
+
+def plot_loss(log_path: pathlib.Path, png_path: pathlib.Path) -> None:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    rows = list(csv.DictReader(log_path.open()))
+    if not rows:
+        return
+    steps = np.array([int(r["step"]) for r in rows])
+    loss = np.array([float(r["loss"]) for r in rows])
+    acc = np.array([float(r["accuracy"]) for r in rows])
+    window = max(1, len(loss) // 50)
+    smooth = np.convolve(loss, np.ones(window) / window, mode="valid")
+    fig, ax = plt.subplots(figsize=(7, 4))
+    ax.plot(steps, loss, alpha=0.3, label="loss")
+    ax.plot(steps[window - 1:], smooth, label=f"loss, mean of {window}")
+    ax.set_xlabel("step")
+    ax.set_ylabel("soft-nearest-neighbours loss")
+    ax2 = ax.twinx()
+    ax2.plot(steps[window - 1:], np.convolve(acc, np.ones(window) / window, mode="valid"), color="tab:green",
+             label="top-1 positive")
+    ax2.set_ylabel("anchor's best match is a positive")
+    ax2.set_ylim(0, 1)
+    fig.legend(loc="upper right")
+    ax.set_title("RARM training")
+    fig.tight_layout()
+    fig.savefig(png_path, dpi=120)
+    plt.close(fig)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--data", type=pathlib.Path, action="append",
+                        help="folders with manifest.json and frame folders (repeatable); default: the shared "
+                             "real videos")
+    parser.add_argument("--out", type=pathlib.Path, required=True)
+    parser.add_argument("--minutes", type=float, default=90.0, help="wall-clock budget of the schedule")
+    parser.add_argument("--steps", type=int, default=0, help="fixed step count instead of --minutes")
+    parser.add_argument("--batch-videos", type=int, default=8)
+    parser.add_argument("--lr", type=float, default=5e-4)
+    parser.add_argument("--weight-decay", type=float, default=0.05)
+    parser.add_argument("--warmup", type=float, default=0.05, help="fraction of the schedule")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--threads", type=int, default=2)
+    parser.add_argument("--save-every", type=int, default=50)
+    parser.add_argument("--resume", action="store_true")
+    args = parser.parse_args()
+    from tqdm import tqdm
+
+    torch.manual_seed(args.seed)
+    torch.set_num_threads(args.threads)
+    device = torch.device("cuda" if torch.cuda.is_available() else "cpu")
+    args.out.mkdir(parents=True, exist_ok=True)
+    data_dirs = args.data or [ROOT.parent / "shared/data/videos"]
+    sampler_cfg = SamplerConfig()
+    cfg = TINY
+    videos = [v for d in data_dirs for v in load_videos(d, min_frames(cfg, sampler_cfg))]
+    roles = clip_roles(sampler_cfg)
+
+    model = RarmModel(cfg)
+    with torch.no_grad():  # from scratch, blocks must start contributing (DINOv3's 1e-5 is for fine-tuning)
+        for name, p in model.named_parameters():
+            if name.endswith("lambda1"):
+                p.fill_(0.1)
+    model.to(device)
+    optimiser = torch.optim.AdamW(model.parameters(), lr=args.lr, weight_decay=args.weight_decay)
+    ckpt_path, log_path = args.out / "checkpoint.pt", args.out / "loss.csv"
+    state = {"step": 0, "elapsed": 0.0, "total_steps": args.steps}
+    if args.resume and ckpt_path.exists():
+        saved = torch.load(ckpt_path, map_location=device)
+        model.load_state_dict(saved["model"])
+        optimiser.load_state_dict(saved["optimiser"])
+        state = saved["state"]
+        torch.set_rng_state(saved["torch_rng"])
+    elif log_path.exists():
+        log_path.unlink()
+    (args.out / "config.json").write_text(json.dumps({
+        "model": dataclasses.asdict(cfg), "sampler": dataclasses.asdict(sampler_cfg),
+        "args": {k: str(v) for k, v in vars(args).items()},
+        "videos": [v["id"] for v in videos], "device": str(device)}, indent=2))
+
+    stream = torch.utils.data.DataLoader(BatchStream(videos, cfg, sampler_cfg, args.batch_videos,
+                                                     args.seed * 1000 + state["step"]),
+                                         batch_size=None, num_workers=1, prefetch_factor=4)
+    print(f"{len(videos)} videos, {len(roles) * args.batch_videos} clips per step, device {device}",
+          file=sys.stderr)
+
+    def save():
+        torch.save({"model": model.state_dict(), "optimiser": optimiser.state_dict(), "state": state,
+                    "torch_rng": torch.get_rng_state()}, ckpt_path)
+
+    log = log_path.open("a", newline="")
+    writer = csv.writer(log)
+    if state["step"] == 0:
+        writer.writerow(["step", "loss", "accuracy", "lr", "elapsed_s"])
+    start = time.time() - state["elapsed"]
+    bar = tqdm(total=args.steps or None, initial=state["step"], unit="step")
+    model.train()
+    for clips in stream:
+        elapsed = time.time() - start
+        if args.steps:
+            total = args.steps
+            if state["step"] >= total:
+                break
+        else:
+            # The schedule's length follows the time budget: estimate the steps that fit from the pace so far.
+            if elapsed >= args.minutes * 60:
+                break
+            pace = elapsed / max(1, state["step"]) if state["step"] >= 5 else None
+            total = state["step"] + int((args.minutes * 60 - elapsed) / pace) if pace else 10 ** 9
+            state["total_steps"] = total
+        lr = learning_rate(state["step"], total, args.lr, max(1, int(args.warmup * total)))
+        for group in optimiser.param_groups:
+            group["lr"] = lr
+        loss, accuracy = snn_loss(model, clips.to(device), roles)
+        optimiser.zero_grad(set_to_none=True)
+        loss.backward()
+        torch.nn.utils.clip_grad_norm_(model.parameters(), 1.0)
+        optimiser.step()
+        state["step"] += 1
+        state["elapsed"] = time.time() - start
+        writer.writerow([state["step"], f"{loss.item():.5f}", f"{accuracy.item():.4f}", f"{lr:.3e}",
+                         f"{state['elapsed']:.1f}"])
+        bar.update(1)
+        bar.set_postfix(loss=f"{loss.item():.3f}", acc=f"{accuracy.item():.2f}", lr=f"{lr:.1e}")
+        if state["step"] % args.save_every == 0:
+            log.flush()
+            save()
+            plot_loss(log_path, args.out / "loss.png")
+    bar.close()
+    log.close()
+    save()
+    plot_loss(log_path, args.out / "loss.png")
+    model.cpu().eval()
+    checkpoint.export(model, args.out / "model.safetensors")
+    print(f"exported {args.out / 'model.safetensors'} after {state['step']} steps, "
+          f"{state['elapsed'] / 60:.1f} min", file=sys.stderr)
+
+
+if __name__ == "__main__":
+    main()
