@@ -13,6 +13,10 @@ enum class SlackUnit {
   kSpread,  ///< in multiples of the spread of the reference's self-comparison scores
 };
 
+/// "score" or "spread"; `parse_slack_unit` throws rarm::Error(kArgument) for anything else.
+const char* slack_unit_name(SlackUnit unit) noexcept;
+SlackUnit parse_slack_unit(const std::string& name);
+
 /// The model's sizes and constants. Plain data; `from_json` range-checks every field.
 struct ModelConfig {
   int format_version = 1;

@@ -80,6 +80,7 @@ class RewardSession {
   int64_t frames_encoded() const noexcept;
   const SessionOptions& options() const noexcept;
   const Reference& reference() const noexcept;
+  const std::shared_ptr<const Reference>& reference_ptr() const noexcept;
 
  private:
   struct State;

@@ -61,6 +61,16 @@ const std::set<std::string>& known_keys() {
 
 }  // namespace
 
+const char* slack_unit_name(SlackUnit unit) noexcept {
+  return unit == SlackUnit::kScore ? "score" : "spread";
+}
+
+SlackUnit parse_slack_unit(const std::string& name) {
+  if (name == slack_unit_name(SlackUnit::kScore)) return SlackUnit::kScore;
+  if (name == slack_unit_name(SlackUnit::kSpread)) return SlackUnit::kSpread;
+  fail(ErrorCode::kArgument, "slack unit must be \"score\" or \"spread\", got \"", name, "\"");
+}
+
 ModelConfig ModelConfig::from_json(const std::string& text) {
   Json j = Json::parse(text, nullptr, /*allow_exceptions=*/false);
   RARM_CHECK(!j.is_discarded() && j.is_object(), ErrorCode::kConfig,
@@ -100,7 +110,7 @@ ModelConfig ModelConfig::from_json(const std::string& text) {
   const Json& unit = field(j, "gate_slack_unit");
   need(unit.is_string() && (unit == "score" || unit == "spread"), "gate_slack_unit",
        "must be \"score\" or \"spread\"");
-  c.gate_slack_unit = unit == "score" ? SlackUnit::kScore : SlackUnit::kSpread;
+  c.gate_slack_unit = parse_slack_unit(unit.get<std::string>());
   c.validate();
   return c;
 }
@@ -150,7 +160,7 @@ std::string ModelConfig::to_json() const {
             {"comparator_heads", comparator_heads},
             {"comparator_proj_dim", comparator_proj_dim},
             {"gate_slack", gate_slack},
-            {"gate_slack_unit", gate_slack_unit == SlackUnit::kScore ? "score" : "spread"}};
+            {"gate_slack_unit", slack_unit_name(gate_slack_unit)}};
   return j.dump();
 }
 

@@ -60,8 +60,14 @@ std::string Model::default_path() {
                "', which is not a file");
     return env;
   }
-  for (const char* candidate : {RARM_INSTALLED_MODEL, RARM_SOURCE_MODEL}) {
-    if (std::filesystem::is_regular_file(candidate)) return candidate;
+  // An installation moved to another prefix keeps share/ beside bin/.
+  std::error_code ec;
+  const std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe", ec);
+  const std::string beside_exe =
+      ec ? "" : (exe.parent_path().parent_path() / "share/rarm/models/default.safetensors").string();
+  for (const std::string& candidate : {beside_exe, std::string(RARM_INSTALLED_MODEL),
+                                       std::string(RARM_SOURCE_MODEL)}) {
+    if (!candidate.empty() && std::filesystem::is_regular_file(candidate)) return candidate;
   }
   fail(ErrorCode::kIo, "no default model: set RARM_MODEL or pass a model path (looked for ",
        RARM_INSTALLED_MODEL, " and ", RARM_SOURCE_MODEL, ")");

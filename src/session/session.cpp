@@ -191,5 +191,8 @@ int64_t RewardSession::frames_seen() const noexcept { return state_->frames_seen
 int64_t RewardSession::frames_encoded() const noexcept { return state_->frames_encoded; }
 const SessionOptions& RewardSession::options() const noexcept { return state_->options; }
 const Reference& RewardSession::reference() const noexcept { return *state_->reference; }
+const std::shared_ptr<const Reference>& RewardSession::reference_ptr() const noexcept {
+  return state_->reference;
+}
 
 }  // namespace rarm

@@ -1,0 +1,13 @@
+// SPDX-License-Identifier: Apache-2.0
+// The parts of the `_rarm` extension module, each adding its classes to the module.
+#pragma once
+
+#include <pybind11/pybind11.h>
+
+namespace rarm::python {
+
+void bind_model(pybind11::module_& module);      // Model, ModelConfig, TensorDescription
+void bind_reference(pybind11::module_& module);  // Reference, read_frames
+void bind_session(pybind11::module_& module);    // RewardSession, Step
+
+}  // namespace rarm::python

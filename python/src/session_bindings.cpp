@@ -1,0 +1,196 @@
+// SPDX-License-Identifier: Apache-2.0
+// rarm.RewardSession and rarm.Step.
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include <atomic>
+#include <memory>
+#include <set>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "arrays.h"
+#include "bindings.h"
+#include "frames.h"
+#include "rarm/error.h"
+#include "rarm/session.h"
+
+namespace py = pybind11;
+
+namespace rarm::python {
+namespace {
+
+// A RewardSession as Python holds it. Its calls run without the GIL, so two Python threads could otherwise
+// enter the same (not thread-safe) session at once; `in_use` turns that into an error.
+struct PySession {
+  PySession(std::shared_ptr<Reference> shared_reference, const SessionOptions& options)
+      : reference(shared_reference), session(std::move(shared_reference), options) {}
+
+  std::shared_ptr<Reference> reference;  // the Python-visible holder of session.reference()
+  RewardSession session;
+  std::atomic<bool> in_use{false};
+};
+
+// Marks sessions as in use for its lifetime; throws rarm::Error(kArgument) if one already is.
+class ExclusiveUse {
+ public:
+  explicit ExclusiveUse(const std::vector<PySession*>& sessions) {
+    for (PySession* s : sessions) {
+      if (s->in_use.exchange(true)) {
+        release();
+        throw Error(ErrorCode::kArgument,
+                    "a RewardSession is in use by another thread; a session is not thread-safe: use one "
+                    "session per thread");
+      }
+      taken_.push_back(s);
+    }
+  }
+  ~ExclusiveUse() { release(); }
+  ExclusiveUse(const ExclusiveUse&) = delete;
+  ExclusiveUse& operator=(const ExclusiveUse&) = delete;
+
+ private:
+  void release() {
+    for (PySession* s : taken_) s->in_use.store(false);
+    taken_.clear();
+  }
+  std::vector<PySession*> taken_;
+};
+
+const SessionOptions& options_of(const PySession& s) { return s.session.options(); }
+
+std::string format_float(float value) { return py::str(py::float_(value)); }
+
+std::string step_repr(const Step& s) {
+  std::string text = "rarm.Step(frame_index=" + std::to_string(s.frame_index) +
+                     ", scored=" + (s.scored ? "True" : "False") + ", reward=" + format_float(s.reward) +
+                     ", progress=" + format_float(s.progress);
+  if (s.scored) {
+    text += ", matched_clip=" + std::to_string(s.matched_clip) +
+            ", match_score=" + format_float(s.match_score) + ", threshold=" + format_float(s.threshold) +
+            ", confident=" + (s.confident ? "True" : "False");
+  }
+  return text + ")";
+}
+
+void bind_step(py::module_& module) {
+  py::class_<Step>(module, "Step",
+                   "What one pushed frame produced. Unscored frames carry reward 0 and the progress so far; "
+                   "matched_clip is -1 and match_score/threshold are NaN on them.")
+      .def_readonly("frame_index", &Step::frame_index, "0-based index of the frame in the episode.")
+      .def_readonly("scored", &Step::scored, "A full clip existed and this frame was due for scoring.")
+      .def_readonly("reward", &Step::reward)
+      .def_readonly("progress", &Step::progress, "p_t after this frame.")
+      .def_readonly("matched_clip", &Step::matched_clip, "j*, the best-matching reference clip.")
+      .def_readonly("match_score", &Step::match_score, "g(c_t, r_j*).")
+      .def_readonly("threshold", &Step::threshold, "δ_j*.")
+      .def_readonly("confident", &Step::confident, "match_score ≥ threshold.")
+      .def_property_readonly(
+          "scores",
+          [](py::object self) {
+            const auto& step = self.cast<const Step&>();
+            return readonly_view(step.scores, {static_cast<py::ssize_t>(step.scores.size())}, self);
+          },
+          "g(c_t, r_j) for every j, float32 (M,), on scored steps of a session with keep_scores=True; "
+          "else empty.")
+      .def("__repr__", &step_repr);
+}
+
+std::vector<Step> push_batch(const std::vector<PySession*>& sessions, const py::object& frames,
+                             bool bgr, int threads) {
+  if (std::set<PySession*>(sessions.begin(), sessions.end()).size() != sessions.size()) {
+    throw Error(ErrorCode::kArgument, "push_batch: a session appears more than once");
+  }
+  const BorrowedFrames borrowed = borrow_frames(frames, bgr);
+  if (borrowed.views.size() != sessions.size()) {
+    throw Error(ErrorCode::kArgument, "push_batch: " + std::to_string(sessions.size()) + " sessions but " +
+                                          std::to_string(borrowed.views.size()) + " frames");
+  }
+  const ExclusiveUse exclusive(sessions);
+  std::vector<RewardSession*> targets;
+  for (PySession* s : sessions) targets.push_back(&s->session);
+  py::gil_scoped_release release;
+  ThreadPool pool(threads);
+  return RewardSession::push_batch(targets, borrowed.views, pool);
+}
+
+}  // namespace
+
+void bind_session(py::module_& module) {
+  bind_step(module);
+  py::class_<PySession>(
+      module, "RewardSession",
+      "One episode stream scored against a Reference. Not thread-safe: use one session per environment "
+      "(and per thread); many sessions may share a Model and a Reference.")
+      .def(py::init([](std::shared_ptr<Reference> reference, int score_every, const std::string& mode,
+                       bool keep_scores, int threads) {
+             SessionOptions options;
+             options.score_every = score_every;
+             options.mode = parse_reward_mode(mode);
+             options.keep_scores = keep_scores;
+             options.n_threads = threads;
+             return std::make_unique<PySession>(std::move(reference), options);
+           }),
+           py::arg("reference"), py::kw_only(), py::arg("score_every") = 1, py::arg("mode") = "binary",
+           py::arg("keep_scores") = false, py::arg("threads") = 1,
+           "score_every: score every k-th frame once a full clip exists. mode: \"binary\" (the paper), "
+           "\"delta\" (rewards sum to the final progress), \"ungated\" or \"similarity\" (ablations). "
+           "keep_scores: fill Step.scores. threads: the session's own compute threads.")
+      .def(
+          "push",
+          [](PySession& s, const py::object& frame, bool bgr) {
+            const BorrowedFrames borrowed = borrow_frame(frame, bgr);
+            const ExclusiveUse exclusive({&s});
+            py::gil_scoped_release release;
+            return s.session.push(borrowed.views.front());
+          },
+          py::arg("frame"), py::kw_only(), py::arg("bgr") = false,
+          "Adds the episode's next frame, an (H, W, 3) uint8 array (RGB; bgr=True: BGR), read in place. A "
+          "rejected frame raises rarm.Error and leaves the session as it was.")
+      .def(
+          "push_all",
+          [](PySession& s, const py::object& frames, bool bgr) {
+            const BorrowedFrames borrowed = borrow_frames(frames, bgr);
+            const ExclusiveUse exclusive({&s});
+            py::gil_scoped_release release;
+            return s.session.push_all(borrowed.views);
+          },
+          py::arg("frames"), py::kw_only(), py::arg("bgr") = false,
+          "Pushes a whole rollout ((N, H, W, 3) array or sequence of frames) in batches; returns the same "
+          "Steps as pushing the frames one by one.")
+      .def(
+          "reset",
+          [](PySession& s) {
+            const ExclusiveUse exclusive({&s});
+            s.session.reset();
+          },
+          "Starts a new episode: progress 0, frame history cleared; the reference stays.")
+      .def_static("push_batch", &push_batch, py::arg("sessions"), py::arg("frames"), py::kw_only(),
+                  py::arg("bgr") = false, py::arg("threads") = 1,
+                  "Pushes frames[i] into sessions[i] for every i (vectorised environments), encoding all "
+                  "frames in one batch on `threads` threads. Every frame is checked before any session "
+                  "changes.")
+      .def_property_readonly("progress",
+                             [](PySession& s) {
+                               const ExclusiveUse exclusive({&s});
+                               return s.session.progress();
+                             })
+      .def_property_readonly("frames_seen",
+                             [](PySession& s) {
+                               const ExclusiveUse exclusive({&s});
+                               return s.session.frames_seen();
+                             })
+      .def_property_readonly("reference", [](const PySession& s) { return s.reference; })
+      .def_property_readonly("mode", [](const PySession& s) { return reward_mode_name(options_of(s).mode); })
+      .def_property_readonly("score_every", [](const PySession& s) { return options_of(s).score_every; })
+      .def_property_readonly("keep_scores", [](const PySession& s) { return options_of(s).keep_scores; })
+      .def_property_readonly("threads", [](const PySession& s) { return options_of(s).n_threads; })
+      .def("__repr__", [](const PySession& s) {  // options only: the state may be changing in another thread
+        return std::string("rarm.RewardSession(mode=") + reward_mode_name(options_of(s).mode) +
+               ", score_every=" + std::to_string(options_of(s).score_every) + ")";
+      });
+}
+
+}  // namespace rarm::python

@@ -1,0 +1,479 @@
+# SPDX-License-Identifier: Apache-2.0
+"""The `rarm` Python bindings against the C++ runtime, on the tiny test model (image 32, clip 3, stride 2)."""
+import gc
+import pathlib
+import threading
+import time
+
+import numpy as np
+import pytest
+
+rarm = pytest.importorskip("rarm", reason="the rarm extension is not built (cmake -DRARM_BUILD_PYTHON=ON)")
+cv2 = pytest.importorskip("cv2")
+
+MODEL_PATH = pathlib.Path(__file__).resolve().parents[1] / "data" / "tiny_model.safetensors"
+H, W = 48, 64
+
+
+def moving_square(n, speed=1.0, top=18, size=12):
+    """n RGB frames of a white square sliding right across a colour gradient, `speed` times as fast as a
+    square that crosses the frame in n frames."""
+    y, x = np.mgrid[0:H, 0:W]
+    background = np.stack([x * 255 // (W - 1), y * 255 // (H - 1), np.full_like(x, 80)], axis=-1)
+    frames = np.repeat(background[None].astype(np.uint8), n, axis=0)
+    for i, frame in enumerate(frames):
+        left = min(int(round(speed * i * (W - size) / max(n - 1, 1))), W - size)
+        frame[top:top + size, left:left + size] = 255
+    return frames
+
+
+def step_fields(step):
+    return (step.frame_index, step.scored, step.reward, step.progress, step.matched_clip,
+            np.nan_to_num(step.match_score, nan=-99.0), np.nan_to_num(step.threshold, nan=-99.0),
+            step.confident, step.scores.tolist())
+
+
+def assert_same_steps(a, b):
+    assert [step_fields(s) for s in a] == [step_fields(s) for s in b]
+
+
+@pytest.fixture(scope="module")
+def model():
+    return rarm.Model.load(MODEL_PATH)
+
+
+@pytest.fixture(scope="module")
+def demo():
+    return moving_square(16)
+
+
+@pytest.fixture(scope="module")
+def reference(model, demo):
+    return rarm.Reference.from_frames(demo, model)
+
+
+@pytest.fixture(scope="module")
+def rollout():
+    rng = np.random.default_rng(7)
+    frames = moving_square(20, speed=1.3).astype(np.int16) + rng.integers(-6, 7, (20, H, W, 3))
+    return np.clip(frames, 0, 255).astype(np.uint8)
+
+
+# --- Model -----------------------------------------------------------------------------------------------
+
+def test_model_config_has_every_field(model):
+    config = model.config
+    assert (config.image_size, config.clip_length, config.frame_stride) == (32, 3, 2)
+    stored = config.to_dict()
+    for name, value in stored.items():
+        attribute = getattr(config, name)
+        assert (list(attribute) if isinstance(attribute, tuple) else attribute) == pytest.approx(value), name
+    assert config.clip_tokens == config.clip_length * config.pool_grid ** 2
+    assert model.path == str(MODEL_PATH)
+
+
+def test_model_tensors_and_parameters(model):
+    names = [t.name for t in model.tensors]
+    assert "encoder.embeddings.cls_token" in names and "comparator.head.weight" in names
+    counted = sum(int(np.prod(t.shape)) for t in model.tensors if t.name != "encoder.embeddings.mask_token")
+    assert model.parameter_count == counted
+    assert {t.dtype for t in model.tensors} <= {"F32", "F16", "BF16"}
+
+
+@pytest.mark.parametrize("access", ["map", "read"])
+def test_model_access_modes(access, model):
+    assert rarm.Model.load(str(MODEL_PATH), access=access).parameter_count == model.parameter_count
+
+
+def test_model_default_follows_rarm_model(monkeypatch, tmp_path):
+    monkeypatch.setenv("RARM_MODEL", str(MODEL_PATH))
+    assert rarm.Model.default_path() == str(MODEL_PATH)
+    assert rarm.Model.default().path == str(MODEL_PATH)
+    monkeypatch.setenv("RARM_MODEL", str(tmp_path / "absent.safetensors"))
+    with pytest.raises(rarm.Error, match="RARM_MODEL") as error:
+        rarm.Model.default()
+    assert error.value.code == "io"
+
+
+def test_model_load_errors(tmp_path):
+    missing = tmp_path / "missing.safetensors"
+    with pytest.raises(rarm.Error, match="missing.safetensors") as error:
+        rarm.Model.load(missing)
+    assert error.value.code == "io"
+    garbage = tmp_path / "garbage.safetensors"
+    garbage.write_bytes(b"not a checkpoint at all")
+    with pytest.raises(rarm.Error, match="garbage.safetensors") as error:
+        rarm.Model.load(garbage)
+    assert error.value.code == "format"
+    with pytest.raises(rarm.Error, match="access") as error:
+        rarm.Model.load(MODEL_PATH, access="mmap")
+    assert error.value.code == "argument"
+
+
+def test_error_class():
+    assert issubclass(rarm.Error, RuntimeError)
+    assert rarm.Error("raised from Python").code is None
+
+
+def test_preprocess_matches_opencv(model, demo):
+    config = model.config
+    resized = cv2.resize(demo[3], (config.image_size, config.image_size), interpolation=cv2.INTER_AREA)
+    expected = (resized / np.float32(255) - np.float32(config.image_mean)) / np.float32(config.image_std)
+    pixels = model.preprocess(demo[3])
+    assert pixels.shape == (3, config.image_size, config.image_size) and pixels.dtype == np.float32
+    np.testing.assert_allclose(pixels, expected.transpose(2, 0, 1), atol=1e-5)
+
+
+def test_session_scores_match_model_stages(model, reference, demo, rollout):
+    """Step.scores at frame t equals g(clip of the rollout ending at t, clip j of the demo), computed with
+    the model's stages one by one."""
+    stride, length = reference.frame_stride, model.config.clip_length
+
+    def clip(frames, last):
+        indices = [last - k * stride for k in reversed(range(length))]
+        return model.encode_clip([model.encode_frame(frames[i]) for i in indices])
+
+    steps = rarm.RewardSession(reference, keep_scores=True).push_all(rollout)
+    t = (length - 1) * stride + 3
+    reference_clips = [clip(demo, start + (length - 1) * stride) for start in reference.clip_starts]
+    expected = [model.compare(clip(rollout, t), y) for y in reference_clips]
+    np.testing.assert_allclose(steps[t].scores, expected, atol=1e-4)
+    np.testing.assert_allclose(np.diag(reference.self_scores),
+                               [model.compare(y, y) for y in reference_clips], atol=1e-4)
+
+
+# --- Reference -------------------------------------------------------------------------------------------
+
+def test_reference_accessors(reference, demo):
+    m = len(demo) - (3 - 1) * 2
+    assert (reference.frame_count, reference.clip_count, reference.frame_stride) == (len(demo), m, 2)
+    np.testing.assert_array_equal(reference.clip_starts, np.arange(m))
+    np.testing.assert_allclose(reference.progress_labels, np.arange(m) / (m - 1), rtol=1e-6)
+    assert reference.self_scores.shape == (m, m)
+    np.testing.assert_array_equal(reference.self_max, reference.self_scores.max(axis=1))
+    np.testing.assert_allclose(reference.thresholds, reference.self_max - reference.slack, atol=1e-6)
+    assert reference.slack == pytest.approx(0.5)
+    assert not reference.thresholds.flags.writeable
+    assert reference.model.path == str(MODEL_PATH)
+
+
+def test_reference_arrays_outlive_the_reference(model, demo):
+    labels = rarm.Reference.from_frames(demo, model).progress_labels
+    gc.collect()
+    assert labels[-1] == pytest.approx(1.0)
+
+
+def test_reference_options(model, demo):
+    dense = rarm.Reference.from_frames(demo, model, frame_stride=1, window_step=2, slack=0.25, threads=2)
+    assert dense.frame_stride == 1
+    np.testing.assert_array_equal(dense.clip_starts, np.arange(0, len(demo) - 2, 2))
+    np.testing.assert_allclose(dense.thresholds, dense.self_max - 0.25, atol=1e-6)
+    spread = rarm.Reference.from_frames(demo, model, slack=2.0, slack_unit="spread")
+    assert spread.slack == pytest.approx(2.0 * spread.score_spread, rel=1e-5)
+    with pytest.raises(rarm.Error, match="slack unit") as error:
+        rarm.Reference.from_frames(demo, model, slack_unit="sigma")
+    assert error.value.code == "argument"
+
+
+def test_reference_from_list_equals_from_array(model, demo, reference):
+    from_list = rarm.Reference.from_frames(list(demo), model)
+    np.testing.assert_array_equal(from_list.self_scores, reference.self_scores)
+
+
+def test_reference_defaults_to_the_default_model(monkeypatch, demo, reference):
+    monkeypatch.setenv("RARM_MODEL", str(MODEL_PATH))
+    np.testing.assert_array_equal(rarm.Reference.from_frames(demo).self_scores, reference.self_scores)
+
+
+def test_reference_progress_callback(model, demo):
+    calls = []
+    rarm.Reference.from_frames(demo, model, progress=lambda done, total: calls.append((done, total)))
+    assert calls and calls[-1][0] == calls[-1][1]
+
+    def cancel(done, total):
+        raise ValueError("cancelled")
+    with pytest.raises(ValueError, match="cancelled"):  # from rarm's worker threads too
+        rarm.Reference.from_frames(demo, model, progress=cancel, threads=2)
+
+
+def test_reference_too_short(model, demo):
+    with pytest.raises(rarm.Error, match="frames") as error:
+        rarm.Reference.from_frames(demo[:4], model)  # a clip needs (3 - 1) * 2 + 1 = 5
+    assert error.value.code == "argument"
+
+
+def test_reference_from_png_folder_is_exact(model, demo, reference, tmp_path):
+    for i, frame in enumerate(demo):
+        cv2.imwrite(str(tmp_path / f"{i:03d}.png"), cv2.cvtColor(frame, cv2.COLOR_RGB2BGR))
+    np.testing.assert_array_equal(rarm.read_frames(tmp_path), demo)
+    from_folder = rarm.Reference.from_file(tmp_path, model)
+    np.testing.assert_array_equal(from_folder.self_scores, reference.self_scores)
+
+
+@pytest.mark.parametrize("fourcc,lossless", [("png ", True), ("MJPG", False)])
+def test_reference_from_video(model, demo, reference, tmp_path, fourcc, lossless):
+    path = tmp_path / "demo.avi"
+    writer = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*fourcc), 10, (W, H))
+    if not writer.isOpened():
+        pytest.skip(f"OpenCV cannot write {fourcc!r} videos here")
+    for frame in demo:
+        writer.write(cv2.cvtColor(frame, cv2.COLOR_RGB2BGR))
+    writer.release()
+    decoded = rarm.read_frames(path)
+    from_video = rarm.Reference.from_file(path, model)
+    # The file path and the decoded frames give the same reference; the decoding is the only difference.
+    np.testing.assert_array_equal(from_video.self_scores,
+                                  rarm.Reference.from_frames(decoded, model).self_scores)
+    if lossless:
+        np.testing.assert_array_equal(decoded, demo)
+        np.testing.assert_array_equal(from_video.self_scores, reference.self_scores)
+    else:
+        assert np.abs(decoded.astype(int) - demo).mean() < 4
+        np.testing.assert_allclose(from_video.self_scores, reference.self_scores, atol=0.1)
+
+
+def test_read_frames_missing(model, tmp_path):
+    with pytest.raises(rarm.Error, match="nothing.mp4") as error:
+        rarm.read_frames(tmp_path / "nothing.mp4")
+    assert error.value.code == "io"
+    with pytest.raises(rarm.Error) as error:
+        rarm.Reference.from_file(tmp_path / "nothing.mp4", model)
+    assert error.value.code == "io"
+
+
+# --- RewardSession ---------------------------------------------------------------------------------------
+
+def test_push_equals_push_all(reference, rollout):
+    one_by_one = rarm.RewardSession(reference, keep_scores=True)
+    pushed = [one_by_one.push(frame) for frame in rollout]
+    assert_same_steps(pushed, rarm.RewardSession(reference, keep_scores=True).push_all(rollout))
+    assert_same_steps(pushed, rarm.RewardSession(reference, keep_scores=True).push_all(list(rollout)))
+    assert one_by_one.frames_seen == len(rollout)
+    assert one_by_one.progress == pushed[-1].progress
+
+
+def test_steps_follow_the_gate(reference, rollout):
+    """model.md §3 replayed in numpy from the score rows: best match, confidence gate, monotone progress."""
+    progress = 0.0
+    for step in rarm.RewardSession(reference, keep_scores=True).push_all(rollout):
+        assert step.scored == (step.frame_index >= 4)
+        if not step.scored:
+            assert (step.reward, step.matched_clip, step.scores.size) == (0.0, -1, 0)
+            continue
+        best = int(np.argmax(step.scores))
+        confident = bool(step.scores[best] >= reference.thresholds[best])
+        new = confident and reference.progress_labels[best] > progress
+        assert (step.matched_clip, step.confident) == (best, confident)
+        assert step.threshold == reference.thresholds[best]
+        assert step.reward == (1.0 if new else 0.0)
+        progress = float(reference.progress_labels[best]) if new else progress
+        assert step.progress == pytest.approx(progress)
+
+
+def test_reward_modes(reference, rollout):
+    delta = rarm.RewardSession(reference, mode="delta").push_all(rollout)
+    assert sum(s.reward for s in delta) == pytest.approx(delta[-1].progress, abs=1e-6)
+    similarity = rarm.RewardSession(reference, mode="similarity", keep_scores=True).push_all(rollout)
+    assert all(s.reward == pytest.approx(s.scores.max()) for s in similarity if s.scored)
+    ungated = rarm.RewardSession(reference, mode="ungated")
+    assert ungated.mode == "ungated"
+    assert all(s.confident for s in ungated.push_all(rollout) if s.scored)
+    with pytest.raises(rarm.Error, match="bogus") as error:
+        rarm.RewardSession(reference, mode="bogus")
+    assert error.value.code == "argument"
+
+
+def test_score_every(reference, rollout):
+    session = rarm.RewardSession(reference, score_every=3)
+    scored = [s.frame_index for s in session.push_all(rollout) if s.scored]
+    assert scored and np.all(np.diff(scored) == 3)
+    with pytest.raises(rarm.Error, match="score_every"):
+        rarm.RewardSession(reference, score_every=0)
+
+
+def test_reset_starts_a_new_episode(reference, rollout):
+    session = rarm.RewardSession(reference, keep_scores=True)
+    first = session.push_all(rollout)
+    session.reset()
+    assert (session.frames_seen, session.progress) == (0, 0.0)
+    assert_same_steps(session.push_all(rollout), first)
+    assert session.reference is reference
+
+
+def test_step_is_read_only(reference, rollout):
+    step = rarm.RewardSession(reference, keep_scores=True).push_all(rollout)[-1]
+    with pytest.raises(AttributeError):
+        step.reward = 2.0
+    assert not step.scores.flags.writeable
+    assert "progress=" in repr(step)
+
+
+# --- Frames: views, never copies -------------------------------------------------------------------------
+
+def test_padded_rows_are_read_in_place(reference, rollout):
+    wide = np.zeros((len(rollout), H, W + 5, 3), np.uint8)
+    wide[:, :, :W] = rollout
+    views = [wide[i, :, :W] for i in range(len(rollout))]
+    assert not views[0].flags.c_contiguous
+    expected = rarm.RewardSession(reference, keep_scores=True).push_all(rollout)
+    session = rarm.RewardSession(reference, keep_scores=True)
+    assert_same_steps([session.push(v) for v in views], expected)
+    assert_same_steps(rarm.RewardSession(reference, keep_scores=True).push_all(wide[:, :, :W]), expected)
+
+
+def test_read_only_and_single_row_frames(reference, rollout):
+    frame = np.frombuffer(rollout[5].tobytes(), np.uint8).reshape(H, W, 3)
+    assert not frame.flags.writeable
+    session = rarm.RewardSession(reference)
+    session.push(frame)
+    session.push(rollout[5][:1])      # 1×W: numpy may give the length-1 axis any stride
+    session.push(rollout[5][:, :1])   # H×1
+    assert session.frames_seen == 3
+
+
+def test_bgr_input(reference, rollout):
+    expected = rarm.RewardSession(reference, keep_scores=True).push_all(rollout)
+    bgr = np.ascontiguousarray(rollout[..., ::-1])
+    assert_same_steps(rarm.RewardSession(reference, keep_scores=True).push_all(bgr, bgr=True), expected)
+    session = rarm.RewardSession(reference, keep_scores=True)
+    assert_same_steps([session.push(f, bgr=True) for f in bgr], expected)
+
+
+@pytest.mark.parametrize("make,message", [
+    (lambda f: f[:, ::2], "not packed"),
+    (lambda f: f[..., ::-1], "bgr=True"),
+    (lambda f: f[::-1], "bottom-up"),
+    (lambda f: np.asfortranarray(f), "not packed"),
+    (lambda f: np.broadcast_to(f[:1], f.shape), "rows overlap"),
+])
+def test_strided_views_are_rejected_not_copied(reference, rollout, make, message):
+    session = rarm.RewardSession(reference)
+    with pytest.raises(rarm.Error, match=message) as error:
+        session.push(make(rollout[0]))
+    assert error.value.code == "shape"
+    assert "ascontiguousarray" in str(error.value) or "bgr=True" in str(error.value)
+
+
+@pytest.mark.parametrize("frame,message", [
+    (np.zeros((H, W, 3), np.float32), r"float32.*uint8"),
+    (np.zeros((H, W, 3), np.float64), r"float64.*uint8"),
+    (np.zeros((H, W, 3), np.uint16), r"uint16.*uint8"),
+    (np.zeros((H, W, 3), bool), r"bool.*uint8"),
+    (np.zeros((H, W), np.uint8), r"\(48, 64\); expected \(H, W, 3\)"),
+    (np.zeros((1, H, W, 3), np.uint8), r"expected \(H, W, 3\)"),
+    (np.zeros((H, W, 4), np.uint8), "4 channels"),
+    (np.zeros((0, W, 3), np.uint8), "empty"),
+    ([[[0, 0, 0]]], "numpy array, got list"),
+    (None, "numpy array, got NoneType"),
+])
+def test_bad_frames_raise_rarm_error(reference, frame, message):
+    with pytest.raises(rarm.Error, match=message) as error:
+        rarm.RewardSession(reference).push(frame)
+    assert error.value.code == "shape"
+    assert str(error.value).count("frame") >= 1
+
+
+def test_bad_frame_in_a_batch_names_it(model, reference, rollout):
+    frames = list(rollout[:6])
+    frames[3] = frames[3].astype(np.float32)
+    session = rarm.RewardSession(reference)
+    with pytest.raises(rarm.Error, match="frame 3: dtype float32"):
+        session.push_all(frames)
+    assert session.frames_seen == 0
+    with pytest.raises(rarm.Error, match=r"expected \(N, H, W, 3\)"):
+        session.push_all(rollout[0])
+    with pytest.raises(rarm.Error, match="frame 2: .*bgr=True"):
+        rarm.Reference.from_frames([*rollout[:2], rollout[2][..., ::-1], *rollout[3:]], model)
+
+
+def test_session_is_usable_after_a_rejected_frame(reference, rollout):
+    expected = rarm.RewardSession(reference, keep_scores=True).push_all(rollout)
+    session = rarm.RewardSession(reference, keep_scores=True)
+    steps = [session.push(f) for f in rollout[:7]]
+    for bad in (rollout[7].astype(np.float32), rollout[7][:, :, :2], rollout[7][::-1]):
+        with pytest.raises(rarm.Error):
+            session.push(bad)
+        assert session.frames_seen == 7
+    steps += [session.push(f) for f in rollout[7:]]
+    assert_same_steps(steps, expected)
+
+
+# --- Threads ---------------------------------------------------------------------------------------------
+
+def long_rollout(rollout, n=600):
+    """n views of big frames (no memory cost): enough work for a push_all to take a noticeable time."""
+    big = [cv2.resize(f, (640, 480)) for f in rollout]
+    return [big[i % len(big)] for i in range(n)]
+
+
+def test_sessions_in_threads_match_sequential(reference, rollout):
+    rollouts = [rollout, rollout[::-1].copy()]
+    sequential = [rarm.RewardSession(reference, keep_scores=True).push_all(r) for r in rollouts]
+    results = [None, None]
+
+    def run(i):
+        session = rarm.RewardSession(reference, keep_scores=True)
+        results[i] = [session.push(f) for f in rollouts[i]]
+    threads = [threading.Thread(target=run, args=(i,)) for i in range(2)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    for got, expected in zip(results, sequential):
+        assert_same_steps(got, expected)
+
+
+def test_compute_releases_the_gil(reference, rollout):
+    """While one thread is inside a long push_all, the main thread keeps running Python code."""
+    frames = long_rollout(rollout)
+    session = rarm.RewardSession(reference)
+    worker = threading.Thread(target=session.push_all, args=(frames,))
+    started = last = time.perf_counter()
+    longest_pause = 0.0
+    worker.start()
+    while worker.is_alive():
+        now = time.perf_counter()
+        longest_pause, last = max(longest_pause, now - last), now
+    duration = time.perf_counter() - started
+    assert session.frames_seen == len(frames)
+    assert longest_pause < 0.5 * duration, (longest_pause, duration)
+
+
+def test_a_session_used_by_two_threads_at_once_is_an_error(reference, rollout):
+    frames = long_rollout(rollout)
+    session = rarm.RewardSession(reference)
+    worker = threading.Thread(target=session.push_all, args=(frames,))
+    worker.start()
+    # frames_seen takes the session only while holding the GIL, so the worker can never find it in use.
+    with pytest.raises(rarm.Error, match="in use by another thread"):
+        while worker.is_alive():
+            session.frames_seen
+    worker.join()
+    assert session.frames_seen == len(frames)
+
+
+# --- push_batch ------------------------------------------------------------------------------------------
+
+def test_push_batch_equals_individual_pushes(reference, rollout):
+    rollouts = [rollout, rollout[::-1].copy(), np.roll(rollout, 3, axis=2)]
+    expected = [rarm.RewardSession(reference, keep_scores=True).push_all(r) for r in rollouts]
+    sessions = [rarm.RewardSession(reference, keep_scores=True) for _ in rollouts]
+    batched = [[], [], []]
+    for t in range(len(rollout)):
+        frames = np.stack([r[t] for r in rollouts]) if t % 2 else [r[t] for r in rollouts]
+        for i, step in enumerate(rarm.RewardSession.push_batch(sessions, frames, threads=2)):
+            batched[i].append(step)
+    for got, want in zip(batched, expected):
+        assert_same_steps(got, want)
+
+
+def test_push_batch_errors_change_no_session(reference, rollout):
+    sessions = [rarm.RewardSession(reference) for _ in range(3)]
+    rarm.RewardSession.push_batch(sessions, rollout[:3])
+    with pytest.raises(rarm.Error, match="frame 1"):
+        rarm.RewardSession.push_batch(sessions, [rollout[0], rollout[1][:, :, :1], rollout[2]])
+    with pytest.raises(rarm.Error, match="3 sessions but 2 frames"):
+        rarm.RewardSession.push_batch(sessions, rollout[:2])
+    with pytest.raises(rarm.Error, match="more than once"):
+        rarm.RewardSession.push_batch([sessions[0], sessions[0]], rollout[:2])
+    assert [s.frames_seen for s in sessions] == [1, 1, 1]
