@@ -17,6 +17,7 @@ const char* error_code_name(ErrorCode code) noexcept {
 
 Error::Error(ErrorCode code, const std::string& message)
     : std::runtime_error(std::string("rarm ") + error_code_name(code) + " error: " + message),
-      code_(code) {}
+      code_(code),
+      message_(message) {}
 
 }  // namespace rarm

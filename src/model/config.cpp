@@ -1,5 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
+#include <charconv>
 #include <cmath>
+#include <cstdlib>
 #include <set>
 
 #include <nlohmann/json.hpp>
@@ -57,6 +59,17 @@ const std::set<std::string>& known_keys() {
       "clip_length", "frame_stride", "temporal_dim", "temporal_heads", "temporal_mlp_dim",
       "temporal_rope_base", "comparator_heads", "comparator_proj_dim", "gate_slack", "gate_slack_unit"};
   return keys;
+}
+
+// The shortest decimal that reads back as the same float, so the JSON says 0.485, not 0.48500001430511475.
+double shortest_decimal(float x) {
+  char buf[32];
+  const auto result = std::to_chars(buf, buf + sizeof buf, x);
+  return std::strtod(std::string(buf, result.ptr).c_str(), nullptr);
+}
+
+std::array<double, 3> shortest_decimals(const std::array<float, 3>& v) {
+  return {shortest_decimal(v[0]), shortest_decimal(v[1]), shortest_decimal(v[2])};
 }
 
 }  // namespace
@@ -138,8 +151,8 @@ std::string ModelConfig::to_json() const {
   Json j = {{"format_version", format_version},
             {"image_size", image_size},
             {"patch_size", patch_size},
-            {"image_mean", image_mean},
-            {"image_std", image_std},
+            {"image_mean", shortest_decimals(image_mean)},
+            {"image_std", shortest_decimals(image_std)},
             {"encoder_dim", encoder_dim},
             {"encoder_layers", encoder_layers},
             {"encoder_heads", encoder_heads},

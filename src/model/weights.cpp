@@ -79,7 +79,7 @@ ModelConfig read_config(const io::SafetensorsFile& file) {
   try {
     return ModelConfig::from_json(it->second);
   } catch (const Error& e) {
-    throw Error(e.code(), file.path() + ": " + e.what());
+    throw Error(e.code(), file.path() + ": " + e.message());
   }
 }
 

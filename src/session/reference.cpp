@@ -64,7 +64,7 @@ std::shared_ptr<const Reference> Reference::from_frames(std::shared_ptr<const Mo
     try {
       validate_frame(frames[f]);
     } catch (const Error& e) {
-      throw Error(e.code(), str_cat("reference frame ", f, ": ", e.what()));
+      throw Error(e.code(), str_cat("reference frame ", f, ": ", e.message()));
     }
   }
   const double slack = options.slack.value_or(c.gate_slack);
@@ -136,7 +136,7 @@ std::shared_ptr<const Reference> Reference::from_file(std::shared_ptr<const Mode
   try {
     return from_frames(std::move(model), views_of(images), options);
   } catch (const Error& e) {
-    throw Error(e.code(), path + ": " + e.what());
+    throw Error(e.code(), path + ": " + e.message());
   }
 }
 

@@ -89,7 +89,7 @@ void validate_numbered(const FrameView& frame, size_t index, const char* what) {
   try {
     validate_frame(frame);
   } catch (const Error& e) {
-    throw Error(e.code(), str_cat(what, " ", index, ": ", e.what()));
+    throw Error(e.code(), str_cat(what, " ", index, ": ", e.message()));
   }
 }
 

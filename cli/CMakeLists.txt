@@ -1,0 +1,17 @@
+# SPDX-License-Identifier: Apache-2.0
+add_executable(rarm_cli
+  main.cpp
+  args.cpp
+  progress_bar.cpp
+  plots.cpp
+  pipeline.cpp
+  step_output.cpp
+  cmd_score.cpp
+  cmd_calibrate.cpp
+  cmd_compare.cpp
+  cmd_info.cpp
+)
+set_target_properties(rarm_cli PROPERTIES OUTPUT_NAME rarm)
+rarm_set_warnings(rarm_cli)
+target_link_libraries(rarm_cli PRIVATE rarm::rarm nlohmann_json::nlohmann_json ${OpenCV_LIBS})
+install(TARGETS rarm_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -1,0 +1,16 @@
+// SPDX-License-Identifier: Apache-2.0
+// The subcommands of the rarm tool. Each takes the arguments after its name and returns the exit status;
+// errors are thrown (UsageError: status 2, rarm::Error: status 1) and reported by main.
+#pragma once
+
+#include <string>
+#include <vector>
+
+namespace rarm::cli {
+
+int run_score(const std::vector<std::string>& argv);
+int run_calibrate(const std::vector<std::string>& argv);
+int run_compare(const std::vector<std::string>& argv);
+int run_info(const std::vector<std::string>& argv);
+
+}  // namespace rarm::cli

@@ -1,0 +1,103 @@
+// SPDX-License-Identifier: Apache-2.0
+#include "pipeline.h"
+
+#include <algorithm>
+#include <memory>
+#include <thread>
+
+#include "progress_bar.h"
+
+namespace rarm::cli {
+
+void add_reference_options(ArgParser& parser) {
+  parser.add_option("reference", "REF", "the successful demonstration: a video file or a folder of images");
+  parser.add_option("model", "PATH",
+                    "model checkpoint (default: $RARM_MODEL, else the installed or source-tree default "
+                    "model)");
+  parser.add_option("stride", "S", "frames between consecutive frames of a clip (default: the model's)");
+  parser.add_option("slack", "X", "slack of the confidence gate (default: the model's)");
+  parser.add_option("slack-unit", "UNIT",
+                    "unit of --slack: score, or spread (multiples of the spread of the reference's "
+                    "self-scores); default: the model's",
+                    {"score", "spread"});
+  parser.add_option("threads", "N", "threads to compute on (default: one per core)");
+  parser.add_flag("quiet", "no progress bars on stderr");
+}
+
+void add_rollout_options(ArgParser& parser) {
+  parser.add_option("rollout", "ROLL", "the rollout to reward: a video file or a folder of images");
+  parser.add_option("mode", "MODE",
+                    "reward mode: binary (the paper), delta, ungated or similarity (default binary)",
+                    {"binary", "delta", "ungated", "similarity"});
+  parser.add_option("score-every", "K", "score every K-th frame once a full clip exists (default 1)");
+}
+
+ReferenceSettings reference_settings(const ParsedArgs& args) {
+  ReferenceSettings settings;
+  settings.path = args.require("reference");
+  settings.model_path = args.get("model");
+  settings.options.frame_stride = args.get_int("stride", 0, 1);
+  settings.options.slack = args.get_double("slack");
+  if (args.has("slack-unit")) {
+    settings.options.slack_unit = args.get("slack-unit") == "spread" ? SlackUnit::kSpread : SlackUnit::kScore;
+  }
+  const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  settings.threads = args.get_int("threads", cores, 1);
+  settings.quiet = args.has("quiet");
+  return settings;
+}
+
+RolloutSettings rollout_settings(const ParsedArgs& args) {
+  RolloutSettings settings;
+  settings.path = args.require("rollout");
+  settings.options.mode = parse_reward_mode(args.get("mode", "binary"));
+  settings.options.score_every = args.get_int("score-every", 1, 1);
+  return settings;
+}
+
+std::shared_ptr<const Model> load_model(const std::string& path) {
+  return Model::load(path.empty() ? Model::default_path() : path);
+}
+
+std::shared_ptr<const Reference> load_reference(const ReferenceSettings& settings, ThreadPool& pool) {
+  const auto model = load_model(settings.model_path);
+  const std::vector<Image> frames = read_frames(settings.path);
+  const auto frame_count = static_cast<int64_t>(frames.size());
+
+  // The library counts frames encoded (1..N), then clips calibrated (N+1..N+M), against one total N+M.
+  // The two phases differ in cost per item, so each gets its own bar, rate and ETA.
+  const bool show = !settings.quiet;
+  ProgressBar encoding("reference", "frames", show);
+  std::unique_ptr<ProgressBar> calibration;
+  ReferenceOptions options = settings.options;
+  options.pool = &pool;
+  options.progress = [&](int64_t done, int64_t total) {
+    if (!calibration) {
+      encoding.update(std::min(done, frame_count), frame_count);
+      if (done < frame_count) return;
+      encoding.finish();
+      calibration = std::make_unique<ProgressBar>("calibration", "clips", show);
+    }
+    calibration->update(done - frame_count, total - frame_count);
+  };
+  return Reference::from_frames(model, views_of(frames), options);
+}
+
+std::vector<Step> score_rollout(const std::shared_ptr<const Reference>& reference,
+                                const std::vector<Image>& frames, const RolloutSettings& settings,
+                                ThreadPool& pool, bool quiet) {
+  SessionOptions options = settings.options;
+  options.pool = &pool;
+  RewardSession session(reference, options);
+
+  ProgressBar bar("rollout", "frames", !quiet);
+  std::vector<Step> steps;
+  steps.reserve(frames.size());
+  for (const Image& frame : frames) {
+    steps.push_back(session.push(frame.view()));
+    bar.update(static_cast<int64_t>(steps.size()), static_cast<int64_t>(frames.size()));
+  }
+  return steps;
+}
+
+}  // namespace rarm::cli

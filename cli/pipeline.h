@@ -1,0 +1,54 @@
+// SPDX-License-Identifier: Apache-2.0
+// What the subcommands share: their common options, read and checked before any work starts; loading the
+// model and the reference (with progress bars); scoring a rollout frame by frame.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "args.h"
+#include "rarm/model.h"
+#include "rarm/reference.h"
+#include "rarm/session.h"
+#include "rarm/thread_pool.h"
+#include "rarm/video.h"
+
+namespace rarm::cli {
+
+/// --reference, --model, --stride, --slack, --slack-unit, --threads, --quiet.
+void add_reference_options(ArgParser& parser);
+/// --rollout, --mode, --score-every.
+void add_rollout_options(ArgParser& parser);
+
+/// What add_reference_options' options ask for.
+struct ReferenceSettings {
+  std::string path;
+  std::string model_path;  ///< empty: Model::default_path()
+  ReferenceOptions options;  ///< without pool and progress callback
+  int threads = 1;
+  bool quiet = false;
+};
+/// Throws UsageError for a missing --reference or a malformed value.
+ReferenceSettings reference_settings(const ParsedArgs& args);
+
+/// What add_rollout_options' options ask for.
+struct RolloutSettings {
+  std::string path;
+  SessionOptions options;  ///< without pool
+};
+/// Throws UsageError for a missing --rollout or a malformed value.
+RolloutSettings rollout_settings(const ParsedArgs& args);
+
+/// The checkpoint at `path`, or at Model::default_path() when `path` is empty.
+std::shared_ptr<const Model> load_model(const std::string& path);
+
+/// Loads the model, then encodes and calibrates the reference on `pool`.
+std::shared_ptr<const Reference> load_reference(const ReferenceSettings& settings, ThreadPool& pool);
+
+/// Pushes the rollout's frames one at a time through a RewardSession on `pool`.
+std::vector<Step> score_rollout(const std::shared_ptr<const Reference>& reference,
+                                const std::vector<Image>& frames, const RolloutSettings& settings,
+                                ThreadPool& pool, bool quiet);
+
+}  // namespace rarm::cli

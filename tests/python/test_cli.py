@@ -1,0 +1,241 @@
+# SPDX-License-Identifier: Apache-2.0
+"""The `rarm` command-line tool, run as a subprocess: every subcommand's output, files and exit status.
+
+The binary is $RARM_BUILD_DIR/cli/rarm (default: build/). The videos are written here, small enough for the
+tiny test model (32×32 input, clips of 3 frames at stride 2, so a clip spans 5 frames).
+"""
+import csv
+import json
+import math
+import os
+import pathlib
+import re
+import struct
+import subprocess
+
+import cv2
+import numpy as np
+import pytest
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+BUILD = pathlib.Path(os.environ.get("RARM_BUILD_DIR", ROOT / "build"))
+RARM = BUILD / "cli" / "rarm"
+MODEL = ROOT / "tests" / "data" / "tiny_model.safetensors"
+CLIP_SPAN = 5  # (clip_length − 1) · frame_stride + 1 of the tiny model
+COLUMNS = ["frame", "scored", "reward", "progress", "matched_clip", "score", "threshold", "confident"]
+
+pytestmark = pytest.mark.skipif(not RARM.is_file(), reason=f"{RARM} is not built")
+
+
+def run(*args, expect=0):
+    result = subprocess.run([str(RARM), *map(str, args)], capture_output=True, text=True, timeout=120)
+    assert result.returncode == expect, (
+        f"exit {result.returncode}\nstdout:\n{result.stdout}\nstderr:\n{result.stderr}")
+    return result
+
+
+def write_video(path, frames, seed, size=(48, 40)):
+    """A square sliding across a textured background: every frame differs, deterministically."""
+    rng = np.random.default_rng(seed)
+    width, height = size
+    background = rng.integers(0, 256, (height, width, 3), dtype=np.uint8)
+    writer = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*"mp4v"), 10, size)
+    assert writer.isOpened()
+    for t in range(frames):
+        image = background.copy()
+        x = int(t * (width - 12) / max(1, frames - 1))
+        cv2.rectangle(image, (x, height // 3), (x + 12, height // 3 + 12), (40, 40, 220), cv2.FILLED)
+        writer.write(image)
+    writer.release()
+    return path
+
+
+@pytest.fixture(scope="module")
+def videos(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("videos")
+    return {
+        "reference": write_video(folder / "reference.mp4", 12, seed=1),
+        "rollout": write_video(folder / "rollout.mp4", 14, seed=2),
+    }
+
+
+def score(videos, tmp_path, *extra, name="steps.csv"):
+    out = tmp_path / name
+    result = run("score", "--reference", videos["reference"], "--rollout", videos["rollout"],
+                 "--model", MODEL, "--threads", 1, "--quiet", "--out", out, *extra)
+    return out, result
+
+
+def read_csv(path):
+    with open(path, newline="") as f:
+        reader = csv.DictReader(f)
+        assert reader.fieldnames == COLUMNS
+        return list(reader)
+
+
+def progress_increases(progress):
+    previous, count = 0.0, 0
+    for p in progress:
+        count += p > previous
+        previous = p
+    return count
+
+
+def test_version_and_help():
+    assert re.fullmatch(r"rarm \d+\.\d+\.\d+\n", run("--version").stdout)
+    top = run("--help").stdout
+    for command in ("score", "calibrate", "compare", "info"):
+        assert command in top
+        assert "--help" in run(command, "--help").stdout
+    assert "--score-every K" in run("score", "--help").stdout
+    assert run(expect=2).stderr.startswith("usage: rarm")
+
+
+def test_score_csv_binary(videos, tmp_path):
+    plot = tmp_path / "progress.png"
+    out, result = score(videos, tmp_path, "--plot", plot)
+    rows = read_csv(out)
+    assert [int(r["frame"]) for r in rows] == list(range(14))
+    progress = [float(r["progress"]) for r in rows]
+    rewards = [float(r["reward"]) for r in rows]
+    assert all(b >= a for a, b in zip(progress, progress[1:])), "progress decreased"
+    for r in rows:
+        if r["scored"] == "0":
+            assert float(r["reward"]) == 0
+            assert r["matched_clip"] == r["score"] == r["threshold"] == r["confident"] == ""
+        else:
+            assert 0 <= int(r["matched_clip"]) < 12 - CLIP_SPAN + 1
+            assert r["confident"] == str(int(float(r["score"]) >= float(r["threshold"])))
+    # The first full clip ends at frame CLIP_SPAN − 1; with --score-every 1 every later frame is scored.
+    assert [r["scored"] for r in rows] == ["0"] * (CLIP_SPAN - 1) + ["1"] * (14 - CLIP_SPAN + 1)
+    assert set(rewards) <= {0.0, 1.0}
+    assert sum(rewards) == progress_increases(progress)
+    assert f"frames 14, scored steps {14 - CLIP_SPAN + 1}" in result.stdout
+    assert f"total reward {int(sum(rewards))}," in result.stdout
+    image = cv2.imread(str(plot))
+    assert image is not None and image.shape[0] > 100 and image.shape[1] > 100
+
+
+def test_score_json_delta_every_third_frame(videos, tmp_path):
+    out, _ = score(videos, tmp_path, "--mode", "delta", "--score-every", 3, name="steps.json")
+    document = json.loads(out.read_text())
+    steps = document["steps"]
+    assert document["mode"] == "delta"
+    assert [s["frame"] for s in steps] == list(range(14))
+    assert all(list(s) == COLUMNS for s in steps)
+    scored = [s["frame"] for s in steps if s["scored"]]
+    assert scored and scored[0] >= CLIP_SPAN - 1
+    assert all(b - a == 3 for a, b in zip(scored, scored[1:]))
+    for s in steps:
+        assert s["reward"] >= 0
+        if not s["scored"]:
+            assert s["reward"] == 0 and s["matched_clip"] is None and s["confident"] is None
+    assert math.isclose(sum(s["reward"] for s in steps), steps[-1]["progress"], abs_tol=1e-5)
+    assert document["summary"]["frames"] == 14
+    assert document["summary"]["scored_steps"] == len(scored)
+
+
+def test_score_ablation_modes(videos, tmp_path):
+    ungated = read_csv(score(videos, tmp_path, "--mode", "ungated", name="ungated.csv")[0])
+    assert all(r["confident"] == "1" for r in ungated if r["scored"] == "1")
+    similarity = read_csv(score(videos, tmp_path, "--mode", "similarity", name="similarity.csv")[0])
+    for r in similarity:
+        expected = float(r["score"]) if r["scored"] == "1" else 0.0
+        assert math.isclose(float(r["reward"]), expected, rel_tol=1e-5, abs_tol=1e-6)
+
+
+def test_score_prints_a_table_by_default(videos):
+    result = run("score", "--reference", videos["reference"], "--rollout", videos["rollout"],
+                 "--model", MODEL, "--threads", 1, "--quiet")
+    lines = result.stdout.splitlines()
+    assert lines[0].split() == ["frame", "scored", "reward", "progress", "clip", "score", "threshold",
+                                "confident"]
+    assert len(lines) == 1 + 14 + 1 and lines[-1].startswith("frames 14,")
+    assert result.stderr == ""
+
+
+def calibration_table(stdout):
+    return [[float(v) for v in line.split()] for line in stdout.splitlines()
+            if re.fullmatch(r"\s*\d+\s+\d+(\s+-?[\d.]+){3}", line)]
+
+
+def test_calibrate(videos, tmp_path):
+    heatmap = tmp_path / "self.png"
+    result = run("calibrate", "--reference", videos["reference"], "--model", MODEL, "--threads", 1,
+                 "--heatmap", heatmap)
+    clips = 12 - CLIP_SPAN + 1
+    assert re.search(rf"^clips\s+{clips} \(clip length 3, stride 2\)$", result.stdout, re.M)
+    assert re.search(r"^slack\s+0\.5 \(score units\)$", result.stdout, re.M)
+    table = calibration_table(result.stdout)
+    assert [int(row[0]) for row in table] == list(range(clips))
+    for j, _start, progress, self_max, threshold in table:
+        assert math.isclose(progress, j / (clips - 1), abs_tol=1e-4)
+        assert math.isclose(threshold, self_max - 0.5, abs_tol=2e-4)
+    image = cv2.imread(str(heatmap))
+    assert image is not None and image.shape[0] > 100 and image.shape[1] > 100
+
+    tighter = calibration_table(run("calibrate", "--reference", videos["reference"], "--model", MODEL,
+                                    "--slack", 0.25, "--quiet").stdout)
+    assert all(math.isclose(t[4], t[3] - 0.25, abs_tol=2e-4) for t in tighter)
+
+
+def test_calibrate_reads_an_image_folder(tmp_path):
+    for t in range(CLIP_SPAN + 1):
+        cv2.imwrite(str(tmp_path / f"{t:03d}.png"), np.full((24, 24, 3), 30 * t, np.uint8))
+    result = run("calibrate", "--reference", tmp_path, "--model", MODEL, "--quiet")
+    assert re.search(r"^clips\s+2 ", result.stdout, re.M)
+
+
+def test_compare(videos, tmp_path):
+    heatmap = tmp_path / "matrix.png"
+    result = run("compare", "--reference", videos["reference"], "--rollout", videos["rollout"],
+                 "--model", MODEL, "--threads", 1, "--quiet", "--heatmap", heatmap, "--score-every", 2)
+    scored = len(range(CLIP_SPAN - 1, 14, 2))
+    assert result.stdout.startswith(f"{scored} scored steps x {12 - CLIP_SPAN + 1} reference clips")
+    image = cv2.imread(str(heatmap))
+    assert image is not None and image.shape[0] > 100 and image.shape[1] > 100
+
+
+def safetensors_header(path):
+    data = path.read_bytes()
+    (length,) = struct.unpack("<Q", data[:8])
+    return json.loads(data[8:8 + length])
+
+
+def test_info_lists_config_and_every_tensor():
+    stdout = run("info", MODEL).stdout
+    header = safetensors_header(MODEL)
+    config = json.loads(header.pop("__metadata__")["rarm.config"])
+    for key in config:
+        assert re.search(rf"^\s+{key}\s", stdout, re.M), key
+    listed = {}
+    for line in stdout.splitlines():
+        match = re.fullmatch(r"\s+(\S+)\s+(F32|F16|BF16)\s+\[([\d, ]*)\]", line)
+        if match:
+            listed[match[1]] = (match[2], [int(d) for d in match[3].split(", ") if d])
+    assert listed == {name: (entry["dtype"], entry["shape"]) for name, entry in header.items()}
+    assert re.search(r"^parameters\s+\d+$", stdout, re.M)
+
+
+def test_missing_reference_names_the_file(videos, tmp_path):
+    missing = tmp_path / "no_such_reference.mp4"
+    result = run("score", "--reference", missing, "--rollout", videos["rollout"], "--model", MODEL, expect=1)
+    assert "no_such_reference.mp4" in result.stderr
+
+
+def test_usage_errors_exit_2(videos):
+    assert "--bogus" in run("score", "--reference", videos["reference"], "--bogus", expect=2).stderr
+    assert "--rollout" in run("score", "--reference", videos["reference"], "--model", MODEL, expect=2).stderr
+    assert "--mode" in run("score", "--reference", videos["reference"], "--rollout", videos["rollout"],
+                           "--mode", "greedy", expect=2).stderr
+    assert "--out" in run("score", "--reference", videos["reference"], "--rollout", videos["rollout"],
+                          "--out", "steps.txt", expect=2).stderr
+    assert "--threads" in run("calibrate", "--reference", videos["reference"], "--threads", 0,
+                              expect=2).stderr
+    run("no-such-command", expect=2)
+
+
+def test_reference_too_short_for_one_clip(tmp_path):
+    short = write_video(tmp_path / "short.mp4", CLIP_SPAN - 1, seed=3)
+    result = run("calibrate", "--reference", short, "--model", MODEL, expect=1)
+    assert "4 frames" in result.stderr and "at least 5" in result.stderr
