@@ -10,8 +10,9 @@ add_executable(rarm_cli
   cmd_calibrate.cpp
   cmd_compare.cpp
   cmd_info.cpp
+  cmd_eval.cpp
 )
 set_target_properties(rarm_cli PROPERTIES OUTPUT_NAME rarm)
 rarm_set_warnings(rarm_cli)
-target_link_libraries(rarm_cli PRIVATE rarm::rarm nlohmann_json::nlohmann_json ${OpenCV_LIBS})
+target_link_libraries(rarm_cli PRIVATE rarm::rarm rarm_eval nlohmann_json::nlohmann_json ${OpenCV_LIBS})
 install(TARGETS rarm_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -12,5 +12,6 @@ int run_score(const std::vector<std::string>& argv);
 int run_calibrate(const std::vector<std::string>& argv);
 int run_compare(const std::vector<std::string>& argv);
 int run_info(const std::vector<std::string>& argv);
+int run_eval(const std::vector<std::string>& argv);
 
 }  // namespace rarm::cli

@@ -24,6 +24,8 @@ const Command kCommands[] = {
     {"calibrate", "encode a reference and show its clips' progress labels and gate thresholds",
      rarm::cli::run_calibrate},
     {"compare", "draw the rollout x reference score matrix with the matched path", rarm::cli::run_compare},
+    {"eval", "measure reward quality on success and failure rollouts (VOC, AUC, probes)",
+     rarm::cli::run_eval},
     {"info", "show a model's config, parameter count and tensors", rarm::cli::run_info},
 };
 

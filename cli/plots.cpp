@@ -21,6 +21,8 @@ const cv::Scalar kGrid(225, 225, 225);
 const cv::Scalar kProgressColour(180, 100, 20);  // blue
 const cv::Scalar kRewardColour(20, 130, 240);    // orange
 const cv::Scalar kGatedColour(40, 40, 230);      // red: absent from the viridis map, so it stands out
+const cv::Scalar kSuccessColour(60, 160, 40);    // green
+const cv::Scalar kFailureColour(40, 40, 220);    // red
 
 constexpr int kFont = cv::FONT_HERSHEY_SIMPLEX;
 constexpr double kTickScale = 0.4;
@@ -284,6 +286,56 @@ void write_heatmap(const std::string& path, const Heatmap& heatmap,
     put_text(canvas, "best match below its threshold (gated)", {area.x + 16, y + 18}, Align::kLeft,
              kTickScale);
   }
+  write_png(path, canvas);
+}
+
+void write_reward_curves(const std::string& path, const std::vector<RewardCurve>& curves,
+                         const std::string& title) {
+  const int width = 800, height = 480;
+  const cv::Rect area(70, 60, width - 70 - 30, height - 60 - 55);
+  cv::Mat canvas(height, width, CV_8UC3, kWhite);
+  size_t frames = 2;
+  double hi = 1.0;
+  int successes = 0;
+  for (const RewardCurve& c : curves) {
+    frames = std::max(frames, c.cumulative_reward.size());
+    for (float v : c.cumulative_reward) hi = std::max(hi, static_cast<double>(v));
+    successes += c.success;
+  }
+  const double step = nice_step(hi, 5);
+  hi = std::ceil(hi / step) * step;
+  const auto x_of = [&](double t) { return area.x + t / static_cast<double>(frames - 1) * area.width; };
+  const auto y_of = [&](double v) { return area.y + area.height - v / hi * area.height; };
+  for (double v : ticks_between(0.0, hi, step)) {
+    const int y = static_cast<int>(std::lround(y_of(v)));
+    cv::line(canvas, {area.x, y}, {area.x + area.width, y}, kGrid, 1);
+    put_text(canvas, format_number(v), {area.x - 7, y}, Align::kRight, kTickScale);
+  }
+  for (int t : index_ticks(static_cast<int>(frames), 8)) {
+    const int x = static_cast<int>(std::lround(x_of(t)));
+    cv::line(canvas, {x, area.y}, {x, area.y + area.height}, kGrid, 1);
+    put_text(canvas, std::to_string(t), {x, area.y + area.height + 14}, Align::kCenter, kTickScale);
+  }
+  // Failures first, so the successes they should stay below are drawn on top.
+  for (bool success : {false, true}) {
+    for (const RewardCurve& c : curves) {
+      if (c.success != success || c.cumulative_reward.empty()) continue;
+      std::vector<cv::Point> points;
+      for (size_t t = 0; t < c.cumulative_reward.size(); ++t) {
+        points.emplace_back(static_cast<int>(std::lround(x_of(static_cast<double>(t)))),
+                            static_cast<int>(std::lround(y_of(c.cumulative_reward[t]))));
+      }
+      cv::polylines(canvas, points, false, success ? kSuccessColour : kFailureColour, 2, cv::LINE_AA);
+    }
+  }
+  cv::rectangle(canvas, area, kBlack, 1);
+  legend_line(canvas, {area.x + area.width / 2 - 150, 42}, kSuccessColour,
+              "success rollouts (" + std::to_string(successes) + ")");
+  legend_line(canvas, {area.x + area.width / 2 + 30, 42}, kFailureColour,
+              "failure rollouts (" + std::to_string(curves.size() - successes) + ")");
+  put_text(canvas, title, {width / 2, 20}, Align::kCenter, kTitleScale);
+  put_text(canvas, "frame", {area.x + area.width / 2, height - 18}, Align::kCenter, kLabelScale);
+  put_vertical_text(canvas, "cumulative reward", {18, area.y + area.height / 2}, kLabelScale);
   write_png(path, canvas);
 }
 

@@ -34,4 +34,14 @@ struct PathPoint {
 void write_heatmap(const std::string& path, const Heatmap& heatmap,
                    const std::vector<PathPoint>& matched_path = {});
 
+/// One rollout's cumulative reward over its frames, drawn green for a success and red for a failure.
+struct RewardCurve {
+  std::vector<float> cumulative_reward;
+  bool success = false;
+};
+
+/// Every curve on one chart, like the paper's success-versus-failure figure.
+void write_reward_curves(const std::string& path, const std::vector<RewardCurve>& curves,
+                         const std::string& title);
+
 }  // namespace rarm::cli

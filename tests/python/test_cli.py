@@ -239,3 +239,40 @@ def test_reference_too_short_for_one_clip(tmp_path):
     short = write_video(tmp_path / "short.mp4", CLIP_SPAN - 1, seed=3)
     result = run("calibrate", "--reference", short, "--model", MODEL, expect=1)
     assert "4 frames" in result.stderr and "at least 5" in result.stderr
+
+
+def test_eval_from_a_manifest_reports_every_mode_and_condition(tmp_path):
+    for name, frames, seed in [("ref.mp4", 12, 1), ("ok1.mp4", 14, 2), ("ok2.mp4", 13, 3), ("bad.mp4", 12, 4)]:
+        write_video(tmp_path / name, frames, seed)
+    manifest = {"episodes": [
+        {"task": "slide", "role": "reference", "path": "ref.mp4"},
+        {"task": "slide", "role": "success", "path": "ok1.mp4"},
+        {"task": "slide", "role": "success", "path": "ok2.mp4"},
+        {"task": "slide", "role": "failure", "path": "bad.mp4"},
+    ]}
+    (tmp_path / "manifest.json").write_text(json.dumps(manifest))
+    result = run("eval", "--benchmark", tmp_path / "manifest.json", "--model", MODEL, "--quiet",
+                 "--modes", "binary,delta", "--perturb", "glare,2x-faster", "--json", tmp_path / "r.json",
+                 "--out", tmp_path / "r.md", "--plots", tmp_path / "plots")
+    report = json.loads((tmp_path / "r.json").read_text())
+    assert [t["task"] for t in report["tasks"]] == ["slide", "mean"]
+    slide = report["tasks"][0]["modes"]
+    assert set(slide) == {"binary", "delta"}
+    assert set(slide["binary"]["perturbed"]) == {"glare", "2x-faster"}
+    for metrics in [slide["binary"]["clean"], *slide["binary"]["perturbed"].values()]:
+        assert metrics["voc"] is None or -1.0 <= metrics["voc"] <= 1.0
+        assert metrics["auc"] is None or 0.0 <= metrics["auc"] <= 1.0
+    # delta rewards sum to the final progress
+    clean = slide["delta"]["clean"]
+    assert clean["success_reward"] == pytest.approx(clean["success_final_progress"], abs=1e-5)
+    assert "reward mode `binary`" in result.stdout and (tmp_path / "r.md").read_text() == result.stdout
+    for mode in ("binary", "delta"):
+        assert cv2.imread(str(tmp_path / "plots" / f"slide_{mode}.png")) is not None
+
+
+def test_eval_rejects_a_manifest_without_reference(tmp_path):
+    write_video(tmp_path / "ok.mp4", 12, 2)
+    (tmp_path / "m.json").write_text(json.dumps(
+        {"episodes": [{"task": "slide", "role": "success", "path": "ok.mp4"}]}))
+    result = run("eval", "--benchmark", tmp_path / "m.json", "--model", MODEL, expect=1)
+    assert "task slide has no reference" in result.stderr

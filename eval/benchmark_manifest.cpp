@@ -1,0 +1,54 @@
+// SPDX-License-Identifier: Apache-2.0
+#include "benchmark_manifest.h"
+
+#include <filesystem>
+#include <fstream>
+#include <map>
+
+#include <nlohmann/json.hpp>
+
+#include "rarm/error.h"
+
+namespace rarm::eval {
+
+std::vector<RolloutSet> read_benchmark_manifest(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw Error(ErrorCode::kIo, path + ": cannot open the benchmark manifest");
+  const nlohmann::json manifest = nlohmann::json::parse(in, nullptr, /*allow_exceptions=*/false);
+  if (manifest.is_discarded() || !manifest.contains("episodes") || !manifest["episodes"].is_array()) {
+    throw Error(ErrorCode::kFormat, path + ": not a benchmark manifest (needs an \"episodes\" array)");
+  }
+  const std::filesystem::path folder = std::filesystem::path(path).parent_path();
+  std::vector<RolloutSet> sets;
+  std::map<std::string, size_t> index;
+  size_t entry = 0;
+  for (const nlohmann::json& e : manifest["episodes"]) {
+    const std::string where = path + ": episode " + std::to_string(entry++);
+    for (const char* key : {"task", "role", "path"}) {
+      if (!e.contains(key) || !e[key].is_string()) {
+        throw Error(ErrorCode::kFormat, where + " has no string \"" + key + "\"");
+      }
+    }
+    const std::string task = e["task"], role = e["role"];
+    const std::string video = (folder / e["path"].get<std::string>()).string();
+    auto [it, added] = index.emplace(task, sets.size());
+    if (added) sets.push_back(RolloutSet{task, "", {}, {}});
+    RolloutSet& set = sets[it->second];
+    if (role == "reference") {
+      if (!set.reference.empty()) throw Error(ErrorCode::kFormat, where + ": a second reference of " + task);
+      set.reference = video;
+    } else if (role == "success") {
+      set.successes.push_back(video);
+    } else if (role == "failure") {
+      set.failures.push_back(video);
+    } else {
+      throw Error(ErrorCode::kFormat, where + ": unknown role \"" + role + "\"");
+    }
+  }
+  for (const RolloutSet& s : sets) {
+    if (s.reference.empty()) throw Error(ErrorCode::kFormat, path + ": task " + s.task + " has no reference");
+  }
+  return sets;
+}
+
+}  // namespace rarm::eval

@@ -1,0 +1,17 @@
+// SPDX-License-Identifier: Apache-2.0
+// Reading a benchmark set's manifest.json (as `rarm-sim benchmark` writes it) into RolloutSets.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "evaluation.h"
+
+namespace rarm::eval {
+
+/// The manifest lists episodes as {"task", "role": "reference" | "success" | "failure", "path"}, paths
+/// relative to the manifest's folder. Every task needs exactly one reference. Throws rarm::Error naming the
+/// manifest and the entry that is wrong.
+std::vector<RolloutSet> read_benchmark_manifest(const std::string& path);
+
+}  // namespace rarm::eval
