@@ -67,7 +67,9 @@ class ClipSampler:
             stride -= 1
             span = (T - 1) * stride + 1
         region = span + cfg.region_clips  # frames of the anchor region
-        start = int(self.rng.integers(0, n - region + 1))
+        # Anchor regions that leave room for an equally long disjoint region before or after them.
+        starts = [s for s in range(n - region + 1) if s >= region or s + 2 * region <= n]
+        start = int(starts[int(self.rng.integers(len(starts)))])
         # A disjoint region: entirely before or after the anchor region, wherever one fits.
         options = []
         if start >= region:

@@ -99,7 +99,7 @@ def main() -> None:
     parser.add_argument("--batch-videos", type=int, default=8)
     parser.add_argument("--lr", type=float, default=5e-4)
     parser.add_argument("--weight-decay", type=float, default=0.05)
-    parser.add_argument("--warmup", type=float, default=0.05, help="fraction of the schedule")
+    parser.add_argument("--warmup", type=int, default=50, help="linear warm-up steps")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--threads", type=int, default=2)
     parser.add_argument("--save-every", type=int, default=50)
@@ -169,7 +169,7 @@ def main() -> None:
             pace = elapsed / max(1, state["step"]) if state["step"] >= 5 else None
             total = state["step"] + int((args.minutes * 60 - elapsed) / pace) if pace else 10 ** 9
             state["total_steps"] = total
-        lr = learning_rate(state["step"], total, args.lr, max(1, int(args.warmup * total)))
+        lr = learning_rate(state["step"], total, args.lr, args.warmup)
         for group in optimiser.param_groups:
             group["lr"] = lr
         loss, accuracy = snn_loss(model, clips.to(device), roles)
