@@ -24,13 +24,18 @@ std::vector<RolloutSet> read_benchmark_manifest(const std::string& path) {
   size_t entry = 0;
   for (const nlohmann::json& e : manifest["episodes"]) {
     const std::string where = path + ": episode " + std::to_string(entry++);
-    for (const char* key : {"task", "role", "path"}) {
+    for (const char* key : {"task", "role"}) {
       if (!e.contains(key) || !e[key].is_string()) {
         throw Error(ErrorCode::kFormat, where + " has no string \"" + key + "\"");
       }
     }
+    // rarm-sim writes "video" (mp4) and/or "frames" (an image folder); either will do.
+    const char* source = e.contains("video") ? "video" : "frames";
+    if (!e.contains(source) || !e[source].is_string()) {
+      throw Error(ErrorCode::kFormat, where + " has neither a \"video\" nor a \"frames\" path");
+    }
     const std::string task = e["task"], role = e["role"];
-    const std::string video = (folder / e["path"].get<std::string>()).string();
+    const std::string video = (folder / e[source].get<std::string>()).string();
     auto [it, added] = index.emplace(task, sets.size());
     if (added) sets.push_back(RolloutSet{task, "", {}, {}});
     RolloutSet& set = sets[it->second];

@@ -245,10 +245,10 @@ def test_eval_from_a_manifest_reports_every_mode_and_condition(tmp_path):
     for name, frames, seed in [("ref.mp4", 12, 1), ("ok1.mp4", 14, 2), ("ok2.mp4", 13, 3), ("bad.mp4", 12, 4)]:
         write_video(tmp_path / name, frames, seed)
     manifest = {"episodes": [
-        {"task": "slide", "role": "reference", "path": "ref.mp4"},
-        {"task": "slide", "role": "success", "path": "ok1.mp4"},
-        {"task": "slide", "role": "success", "path": "ok2.mp4"},
-        {"task": "slide", "role": "failure", "path": "bad.mp4"},
+        {"task": "slide", "role": "reference", "video": "ref.mp4"},
+        {"task": "slide", "role": "success", "video": "ok1.mp4"},
+        {"task": "slide", "role": "success", "video": "ok2.mp4"},
+        {"task": "slide", "role": "failure", "video": "bad.mp4"},
     ]}
     (tmp_path / "manifest.json").write_text(json.dumps(manifest))
     result = run("eval", "--benchmark", tmp_path / "manifest.json", "--model", MODEL, "--quiet",
@@ -273,6 +273,6 @@ def test_eval_from_a_manifest_reports_every_mode_and_condition(tmp_path):
 def test_eval_rejects_a_manifest_without_reference(tmp_path):
     write_video(tmp_path / "ok.mp4", 12, 2)
     (tmp_path / "m.json").write_text(json.dumps(
-        {"episodes": [{"task": "slide", "role": "success", "path": "ok.mp4"}]}))
+        {"episodes": [{"task": "slide", "role": "success", "video": "ok.mp4"}]}))
     result = run("eval", "--benchmark", tmp_path / "m.json", "--model", MODEL, expect=1)
     assert "task slide has no reference" in result.stderr

@@ -1,0 +1,50 @@
+// SPDX-License-Identifier: Apache-2.0
+#include "rarm/sim/benchmark_plan.h"
+
+#include <stdexcept>
+
+#include "rarm/sim/policy.h"
+
+namespace rarm::sim {
+
+std::string_view role_name(EpisodeRole role) {
+  switch (role) {
+    case EpisodeRole::kReference: return "reference";
+    case EpisodeRole::kSuccess: return "success";
+    case EpisodeRole::kFailure: return "failure";
+  }
+  throw std::invalid_argument("unknown EpisodeRole");
+}
+
+RenderOptions benchmark_render_options() {
+  RenderOptions options;
+  options.width = 128;
+  options.height = 128;
+  options.camera = "corner2";
+  options.shadows = false;
+  options.reflections = false;
+  options.msaa_samples = 0;
+  return options;
+}
+
+std::vector<PlannedEpisode> benchmark_plan() {
+  std::vector<PlannedEpisode> plan;
+  for (TaskId task : kAllTasks) {
+    std::vector<std::string> success_policies;
+    std::vector<std::string> failure_policies;
+    for (const PolicyInfo& info : policies_for(task))
+      (info.scripted_to_succeed() ? success_policies : failure_policies).push_back(info.name);
+    if (success_policies.empty() || failure_policies.empty())
+      throw std::logic_error("task " + std::string(task_name(task)) + " lacks a success or a failure policy");
+
+    plan.push_back({task, EpisodeRole::kReference, success_policies.front(), kReferenceSeed});
+    for (int i = 0; i < kEpisodesPerRole; ++i)
+      plan.push_back({task, EpisodeRole::kSuccess, success_policies.front(), kFirstSuccessSeed + i});
+    for (int i = 0; i < kEpisodesPerRole; ++i)
+      plan.push_back({task, EpisodeRole::kFailure, failure_policies[i % failure_policies.size()],
+                      kFirstFailureSeed + i});
+  }
+  return plan;
+}
+
+}  // namespace rarm::sim
