@@ -36,7 +36,7 @@ target_link_libraries(rarm
 
 # The default model (models/README.md): installed with rarm, and found in the source tree by programs run
 # from a build tree.
-set(RARM_DEFAULT_MODEL_SOURCE ${PROJECT_SOURCE_DIR}/tests/data/tiny_model.safetensors)
+set(RARM_DEFAULT_MODEL_SOURCE ${PROJECT_SOURCE_DIR}/models/rarm-tiny.safetensors)
 set(RARM_DEFAULT_MODEL_INSTALLED ${CMAKE_INSTALL_FULL_DATADIR}/rarm/models/default.safetensors)
 set_source_files_properties(model/model.cpp PROPERTIES COMPILE_DEFINITIONS
   "RARM_INSTALLED_MODEL=\"${RARM_DEFAULT_MODEL_INSTALLED}\";RARM_SOURCE_MODEL=\"${RARM_DEFAULT_MODEL_SOURCE}\"")

@@ -213,8 +213,11 @@ TEST_P(GoldenTest, SameResultsForOneAndTwoThreads) {
                              golden_->tensor("scores"), "end-to-end scores"));
 }
 
-INSTANTIATE_TEST_SUITE_P(Models, GoldenTest, ::testing::Values(Case{"tiny.safetensors"},
-                                                               Case{"vits16.safetensors"}),
+// tiny: the committed random test model; vits16: the DINOv3 ViT-S/16 shape at 224×224 (synthetic weights);
+// rarm_tiny: the shipped trained model (models/rarm-tiny.safetensors).
+INSTANTIATE_TEST_SUITE_P(Models, GoldenTest,
+                         ::testing::Values(Case{"tiny.safetensors"}, Case{"vits16.safetensors"},
+                                           Case{"rarm_tiny.safetensors"}),
                          [](const auto& param_info) {
                            std::string name = param_info.param.golden;
                            return name.substr(0, name.find('.'));

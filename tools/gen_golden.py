@@ -8,6 +8,8 @@ tiny:   tests/data/tiny_model.safetensors (tools/make_tiny_model.py), 9 frames o
 vits16: a DINOv3 ViT-S/16-shaped model at 224×224 with synthetic weights (rarm_ref/synthetic.py; the C++ test
         regenerates the same weights), 5 frames of 144×160 (so preprocessing enlarges), encoder stages for
         the first frame only to keep the file small.
+rarm_tiny: the shipped trained model (models/rarm-tiny.safetensors), 11 frames of 96×128, encoder stages for
+        the first frame: C++/PyTorch parity on real trained weights.
 """
 import json
 import pathlib
@@ -103,6 +105,11 @@ def main() -> None:
     vits = synthetic_model(VITS16, VITS16_SEED)
     vits_frames = moving_square_video(5, 144, 160, seed=2)
     write_golden("vits16", vits, vits_frames, encoder_frames=1, pair=(1, 0), seed=VITS16_SEED)
+    trained_path = ROOT / "models/rarm-tiny.safetensors"
+    if trained_path.exists():
+        trained = checkpoint.load(trained_path)
+        write_golden("rarm_tiny", trained, moving_square_video(11, 96, 128, seed=3), encoder_frames=1,
+                     pair=(1, 0), model_file="../../models/rarm-tiny.safetensors")
 
 
 if __name__ == "__main__":
