@@ -2,7 +2,6 @@
 add_executable(rarm_cli
   main.cpp
   args.cpp
-  progress_bar.cpp
   plots.cpp
   pipeline.cpp
   step_output.cpp
@@ -14,5 +13,5 @@ add_executable(rarm_cli
 )
 set_target_properties(rarm_cli PROPERTIES OUTPUT_NAME rarm)
 rarm_set_warnings(rarm_cli)
-target_link_libraries(rarm_cli PRIVATE rarm::rarm rarm_eval nlohmann_json::nlohmann_json ${OpenCV_LIBS})
+target_link_libraries(rarm_cli PRIVATE rarm::rarm rarm_eval rarm_progress_bar nlohmann_json::nlohmann_json ${OpenCV_LIBS})
 install(TARGETS rarm_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

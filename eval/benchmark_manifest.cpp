@@ -29,10 +29,10 @@ std::vector<RolloutSet> read_benchmark_manifest(const std::string& path) {
         throw Error(ErrorCode::kFormat, where + " has no string \"" + key + "\"");
       }
     }
-    // rarm-sim writes "video" (mp4) and/or "frames" (an image folder); either will do.
-    const char* source = e.contains("video") ? "video" : "frames";
+    // rarm-sim writes "video" (mp4) and/or "frames_dir" (an image folder); either will do.
+    const char* source = e.contains("video") ? "video" : "frames_dir";
     if (!e.contains(source) || !e[source].is_string()) {
-      throw Error(ErrorCode::kFormat, where + " has neither a \"video\" nor a \"frames\" path");
+      throw Error(ErrorCode::kFormat, where + " has neither a \"video\" nor a \"frames_dir\" path");
     }
     const std::string task = e["task"], role = e["role"];
     const std::string video = (folder / e[source].get<std::string>()).string();

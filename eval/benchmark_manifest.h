@@ -10,8 +10,8 @@
 namespace rarm::eval {
 
 /// The manifest lists episodes as {"task", "role": "reference" | "success" | "failure", "video" or
-/// "frames"}, paths relative to the manifest's folder (other keys are ignored). Every task needs exactly one reference. Throws rarm::Error naming the
-/// manifest and the entry that is wrong.
+/// "frames_dir"}, paths relative to the manifest's folder (other keys are ignored). Every task needs
+/// exactly one reference. Throws rarm::Error naming the manifest and the entry that is wrong.
 std::vector<RolloutSet> read_benchmark_manifest(const std::string& path);
 
 }  // namespace rarm::eval

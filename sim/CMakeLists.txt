@@ -59,7 +59,6 @@ endif()
 add_executable(rarm_sim_tool
   tool/main.cpp
   tool/options.cpp
-  tool/progress_bar.cpp
   tool/frame_writer.cpp
   tool/recorder.cpp
   tool/cmd_list.cpp
@@ -69,7 +68,7 @@ add_executable(rarm_sim_tool
 )
 set_target_properties(rarm_sim_tool PROPERTIES OUTPUT_NAME rarm-sim)
 rarm_set_warnings(rarm_sim_tool)
-target_link_libraries(rarm_sim_tool PRIVATE rarm_sim nlohmann_json::nlohmann_json ${OpenCV_LIBS})
+target_link_libraries(rarm_sim_tool PRIVATE rarm_sim rarm_progress_bar nlohmann_json::nlohmann_json ${OpenCV_LIBS})
 
 if(RARM_BUILD_TESTS)
   add_subdirectory(${PROJECT_SOURCE_DIR}/tests/sim ${CMAKE_BINARY_DIR}/tests/sim)

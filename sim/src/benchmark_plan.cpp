@@ -41,8 +41,8 @@ std::vector<PlannedEpisode> benchmark_plan() {
     for (int i = 0; i < kEpisodesPerRole; ++i)
       plan.push_back({task, EpisodeRole::kSuccess, success_policies.front(), kFirstSuccessSeed + i});
     for (int i = 0; i < kEpisodesPerRole; ++i)
-      plan.push_back({task, EpisodeRole::kFailure, failure_policies[i % failure_policies.size()],
-                      kFirstFailureSeed + i});
+      plan.push_back(
+          {task, EpisodeRole::kFailure, failure_policies[i % failure_policies.size()], kFirstFailureSeed + i});
   }
   return plan;
 }

@@ -7,11 +7,13 @@
 
 #include "commands.h"
 #include "options.h"
-#include "progress_bar.h"
+#include "progress_bar.h"  // common/
 #include "rarm/sim/benchmark_plan.h"
 #include "recorder.h"
 
 namespace rarm::sim::tool {
+
+using cli::ProgressBar;
 namespace {
 
 std::string episode_name(const PlannedEpisode& episode) {
@@ -37,7 +39,8 @@ int cmd_benchmark(int argc, char** argv) {
   const std::vector<PlannedEpisode> plan = benchmark_plan();
   const auto start = std::chrono::steady_clock::now();
 
-  ProgressBar bar(static_cast<long>(plan.size()) * (kBenchmarkSteps + 1), !options.flag("quiet"));
+  const int64_t total_frames = static_cast<int64_t>(plan.size()) * (kBenchmarkSteps + 1);
+  ProgressBar bar("benchmark", "frames", !options.flag("quiet"));
   long frames = 0;
   nlohmann::ordered_json episodes = nlohmann::ordered_json::array();
   nlohmann::ordered_json seeds = nlohmann::ordered_json::object();
@@ -56,7 +59,7 @@ int cmd_benchmark(int argc, char** argv) {
       const std::string name = episode_name(planned);
       const PolicyInfo& policy = find_policy(task, planned.policy);
       const RecordedEpisode recorded = record_episode(env, renderer, policy, planned.seed, out / task_dir, name, format,
-                                                      [&] { bar.update(++frames, task_dir + "/" + name); });
+                                                      [&] { bar.update(++frames, total_frames); });
       const bool meant_to_succeed = planned.role != EpisodeRole::kFailure;
       if (recorded.result.success != meant_to_succeed) {
         ++unexpected;

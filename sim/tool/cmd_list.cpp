@@ -15,8 +15,8 @@ int cmd_list(int argc, char** argv) {
     std::printf("%s (%s)\n  progress: %s\n", std::string(task_name(task)).c_str(), std::string(scene_xml(task)).c_str(),
                 std::string(progress_definition(task)).c_str());
     for (const PolicyInfo& policy : policies_for(task))
-      std::printf("  %-18s %-13s %s\n", policy.name.c_str(), std::string(failure_mode_name(policy.failure_mode)).c_str(),
-                  policy.description.c_str());
+      std::printf("  %-18s %-13s %s\n", policy.name.c_str(),
+                  std::string(failure_mode_name(policy.failure_mode)).c_str(), policy.description.c_str());
   }
   return 0;
 }

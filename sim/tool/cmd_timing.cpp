@@ -65,7 +65,8 @@ int cmd_timing(int argc, char** argv) {
               std::string(task_name(task)).c_str(), render.camera.c_str(), render.width, render.height,
               render.shadows ? "on" : "off", render.reflections ? "on" : "off", render.msaa_samples, runs, frames);
   std::printf("  render + read pixels  %7.2f ms/frame (runs: %.2f..%.2f)\n", median(render_ms),
-              *std::min_element(render_ms.begin(), render_ms.end()), *std::max_element(render_ms.begin(), render_ms.end()));
+              *std::min_element(render_ms.begin(), render_ms.end()),
+              *std::max_element(render_ms.begin(), render_ms.end()));
   std::printf("  env step (5 mj_step)  %7.3f ms\n", median(step_ms));
   std::printf("  renderer creation     %7.0f ms\n", median(context_ms));
   return 0;

@@ -2,12 +2,11 @@
 #include "frame_writer.h"
 
 #include <cstdio>
-#include <stdexcept>
-
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
+#include <stdexcept>
 
 namespace rarm::sim::tool {
 
@@ -17,8 +16,8 @@ FrameWriter::FrameWriter(const std::filesystem::path& dir, const std::string& na
   std::filesystem::create_directories(dir);
   if (format != OutputFormat::kFrames) {
     video_file_ = name + ".mp4";
-    video_ = std::make_unique<cv::VideoWriter>((dir / video_file_).string(), cv::VideoWriter::fourcc('m', 'p', '4', 'v'),
-                                               fps, cv::Size(width, height));
+    video_ = std::make_unique<cv::VideoWriter>(
+        (dir / video_file_).string(), cv::VideoWriter::fourcc('m', 'p', '4', 'v'), fps, cv::Size(width, height));
     if (!video_->isOpened()) throw std::runtime_error("cannot write video " + (dir / video_file_).string());
   }
   if (format != OutputFormat::kMp4) {

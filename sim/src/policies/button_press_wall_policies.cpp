@@ -24,25 +24,24 @@ std::vector<Phase> approach(double height, double side = 0.0) {
   auto in_front = [side](const MujocoEnv& env, double z) {
     return Vec3{env.object_pos().x + side, std::max(kBehindWall, press_y(env, -0.025)), z};
   };
+  auto over_the_wall = [in_front](const MujocoEnv& env, const Vec3&) { return in_front(env, kClearance); };
+  auto facing_button = [in_front, height](const MujocoEnv& env, const Vec3&) {
+    return in_front(env, env.object_pos().z + height);
+  };
   return {
       hold(8, kClosed),
-      move([](const MujocoEnv&, const Vec3& start) { return Vec3{start.x, start.y, kClearance}; }, kClosed)
-          .within(0.015),
-      move([in_front](const MujocoEnv& env, const Vec3&) { return in_front(env, kClearance); }, kClosed)
-          .within(0.015),
-      move([in_front, height](const MujocoEnv& env, const Vec3&) { return in_front(env, env.object_pos().z + height); },
-           kClosed)
-          .within(0.008),
+      move(to_height(kClearance), kClosed).within(0.015),
+      move(over_the_wall, kClosed).within(0.015),
+      move(facing_button, kClosed).within(0.008),
   };
 }
 
 // Push the front finger `depth` metres past the unpressed face, at the height the approach reached.
 Phase press(double depth) {
-  return move([depth](const MujocoEnv& env, const Vec3& start) { return Vec3{start.x, press_y(env, depth), start.z}; },
-              kClosed)
-      .within(0.003)
-      .at_most(120)
-      .at_speed(0.5);
+  auto pressed = [depth](const MujocoEnv& env, const Vec3& start) {
+    return Vec3{start.x, press_y(env, depth), start.z};
+  };
+  return move(pressed, kClosed).within(0.003).at_most(120).at_speed(0.5);
 }
 
 }  // namespace
@@ -59,8 +58,8 @@ std::vector<PolicyDef> button_press_wall_policies() {
       {{"press_release", FailureMode::kUndo, "press the button fully, then back off and let it spring out"},
        [](Rng& rng) {
          const int dwell = static_cast<int>(rng.uniform(5, 15));
-         return then(approach(-0.02), {press(0.08), hold(dwell, kClosed),
-                                       move(from_start({0.0, -0.05, 0.0}), kClosed).within(0.005).at_speed(0.5)});
+         const Phase back_off = move(from_start({0.0, -0.05, 0.0}), kClosed).within(0.005).at_speed(0.5);
+         return then(approach(-0.02), {press(0.08), hold(dwell, kClosed), back_off});
        }},
       {{"press_beside", FailureMode::kOffCourse,
         "drop 6-7 cm beside the button and push the box next to it, missing the button"},

@@ -17,14 +17,9 @@ constexpr double kClosed = 1.0;
 // In front of the mug, over it, down to `grasp_z`, close, lift.
 std::vector<Phase> grasp(double grasp_z) {
   return {
-      move([](const MujocoEnv& env, const Vec3&) { return env.object_pos() + Vec3{0.0, -0.08, kHoverZ}; }, kOpen)
-          .within(0.015),
-      move([](const MujocoEnv& env, const Vec3&) { return env.object_pos() + Vec3{0.0, 0.0, kHoverZ}; }, kOpen),
-      move([grasp_z](const MujocoEnv& env, const Vec3&) {
-             return Vec3{env.object_pos().x, env.object_pos().y, grasp_z};
-           },
-           kOpen)
-          .within(0.008),
+      move(near_object({0.0, -0.08, kHoverZ}), kOpen).within(0.015),
+      move(near_object({0.0, 0.0, kHoverZ}), kOpen),
+      move(over_object(grasp_z), kOpen).within(0.008),
       hold(15, kClosed),
       move(from_start({0.0, 0.0, kLift}), kClosed).at_most(25),
   };
@@ -32,18 +27,16 @@ std::vector<Phase> grasp(double grasp_z) {
 
 // Carry at the current height to (x, y) = where(env).
 Phase carry_to(std::function<Vec3(const MujocoEnv&)> where) {
-  return move([where](const MujocoEnv& env, const Vec3& start) {
-                const Vec3 p = where(env);
-                return Vec3{p.x, p.y, start.z};
-              },
-              kClosed)
-      .at_speed(0.7);
+  auto there = [where](const MujocoEnv& env, const Vec3& start) {
+    const Vec3 p = where(env);
+    return Vec3{p.x, p.y, start.z};
+  };
+  return move(there, kClosed).at_speed(0.7);
 }
 
 // Lower the mug, let go, rise.
 std::vector<Phase> set_down() {
-  return {move([](const MujocoEnv&, const Vec3& start) { return Vec3{start.x, start.y, kGraspZ}; }, kClosed).at_most(25),
-          hold(10, kOpen), move(from_start({0.0, 0.0, 0.1}), kOpen)};
+  return {move(to_height(kGraspZ), kClosed).at_most(25), hold(10, kOpen), move(from_start({0.0, 0.0, 0.1}), kOpen)};
 }
 
 Vec3 goal(const MujocoEnv& env) { return env.target_pos(); }
@@ -61,14 +54,11 @@ std::vector<PolicyDef> coffee_pull_policies() {
         "grasp the mug, carry it 20-35 % of the way to the goal and freeze there, holding it"},
        [](Rng& rng) {
          const double fraction = rng.uniform(0.2, 0.35);
-         return then(grasp(kGraspZ), {move([fraction](const MujocoEnv& env, const Vec3& start) {
-                                             const Vec3 to_goal = goal(env) - start;
-                                             return start + Vec3{fraction * to_goal.x, fraction * to_goal.y, 0.0};
-                                           },
-                                           kClosed)
-                                          .within(0.005)
-                                          .at_most(200)
-                                          .at_speed(0.5)});
+         auto part_way = [fraction](const MujocoEnv& env, const Vec3& start) {
+           const Vec3 to_goal = goal(env) - start;
+           return start + Vec3{fraction * to_goal.x, fraction * to_goal.y, 0.0};
+         };
+         return then(grasp(kGraspZ), {move(part_way, kClosed).within(0.005).at_most(200).at_speed(0.5)});
        }},
       {{"push_into_machine", FailureMode::kWrongWay,
         "grasp the mug and shove it back into the coffee machine instead of pulling it out"},
@@ -90,9 +80,8 @@ std::vector<PolicyDef> coffee_pull_policies() {
         "carry the mug to the goal, hold it there, then carry it back under the spout"},
        [](Rng& rng) {
          const int dwell = static_cast<int>(rng.uniform(5, 15));
-         return then(grasp(kGraspZ),
-                     {carry_to(goal), hold(dwell, kClosed),
-                      carry_to([](const MujocoEnv& env) { return env.initial_object_pos(); })});
+         auto under_spout = [](const MujocoEnv& env) { return env.initial_object_pos(); };
+         return then(grasp(kGraspZ), {carry_to(goal), hold(dwell, kClosed), carry_to(under_spout)});
        }},
   };
 }

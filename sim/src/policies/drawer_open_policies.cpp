@@ -7,30 +7,33 @@ namespace rarm::sim::detail {
 namespace {
 
 constexpr double kOpen = -1.0;
+constexpr double kBar = 0.01;          // the U-handle's bar is this far behind the handle point (+y)
 constexpr double kFrontFinger = 0.05;  // the open front finger is this far in front of the TCP (−y)
-
-// The bar of the U-shaped handle sits 0.01 m behind Meta-World's handle point (object_pos).
-Vec3 bar(const MujocoEnv& env) { return env.object_pos() + Vec3{0.0, 0.01, 0.0}; }
 
 // Hover `hover` above the bar, then lower the fingertips to `depth` below its axis.
 std::vector<Phase> reach_handle(double hover, double depth) {
   return {
-      move([hover](const MujocoEnv& env, const Vec3&) { return bar(env) + Vec3{0.0, 0.0, hover}; }, kOpen)
-          .within(0.015),
-      move([depth](const MujocoEnv& env, const Vec3&) { return bar(env) + Vec3{0.0, 0.0, -depth}; }, kOpen),
+      move(near_object({0.0, kBar, hover}), kOpen).within(0.015),
+      move(near_object({0.0, kBar, -depth}), kOpen),
   };
 }
 
 // Pull until the handle point would be 2 cm past the goal (in y): the drawer stops a little short of
 // that, held against its end stop.
 Phase pull_open() {
-  return move([](const MujocoEnv& env, const Vec3& start) {
-                return Vec3{start.x, env.target_pos().y + 0.01 - 0.02, start.z};
-              },
-              kOpen)
-      .within(0.005)
-      .at_most(60)
-      .at_speed(0.8);
+  auto past_goal = [](const MujocoEnv& env, const Vec3& start) {
+    return Vec3{start.x, env.target_pos().y + kBar - 0.02, start.z};
+  };
+  return move(past_goal, kOpen).within(0.005).at_most(60).at_speed(0.8);
+}
+
+// Push with the front finger until the bar would be 2 cm past where it started: the drawer shuts on its
+// stop.
+Phase push_shut() {
+  auto shut = [](const MujocoEnv& env, const Vec3& start) {
+    return Vec3{start.x, env.initial_object_pos().y + kBar + kFrontFinger + 0.02, start.z};
+  };
+  return move(shut, kOpen).within(0.005).at_most(100).at_speed(0.8);
 }
 
 }  // namespace
@@ -45,10 +48,8 @@ std::vector<PolicyDef> drawer_open_policies() {
       {{"stall_half", FailureMode::kStall, "hook the handle, pull the drawer 35-60 % open and freeze there"},
        [](Rng& rng) {
          const double opened = rng.uniform(0.35, 0.6) * 0.16;
-         return then(reach_handle(0.1, 0.02), {move(from_start({0.0, -opened, 0.0}), kOpen)
-                                                   .within(0.003)
-                                                   .at_most(200)
-                                                   .at_speed(0.5)});
+         return then(reach_handle(0.1, 0.02),
+                     {move(from_start({0.0, -opened, 0.0}), kOpen).within(0.003).at_most(200).at_speed(0.5)});
        }},
       {{"push_closed", FailureMode::kWrongWay,
         "hook the handle and push towards the cabinet: the drawer is already shut and does not move"},
@@ -60,13 +61,7 @@ std::vector<PolicyDef> drawer_open_policies() {
       {{"open_then_close", FailureMode::kUndo, "open the drawer fully, then push it shut again"},
        [](Rng& rng) {
          const int dwell = static_cast<int>(rng.uniform(5, 15));
-         // The front finger pushes the bar 2 cm past where it started: the drawer shuts on its stop.
-         auto shut = [](const MujocoEnv& env, const Vec3& start) {
-           const double bar_at_reset = env.initial_object_pos().y + 0.01;
-           return Vec3{start.x, bar_at_reset + kFrontFinger + 0.02, start.z};
-         };
-         return then(reach_handle(0.1, 0.02),
-                     {pull_open(), hold(dwell, kOpen), move(shut, kOpen).within(0.005).at_most(100).at_speed(0.8)});
+         return then(reach_handle(0.1, 0.02), {pull_open(), hold(dwell, kOpen), push_shut()});
        }},
   };
 }

@@ -27,10 +27,22 @@ struct Phase {
   double speed = 1.0;       ///< largest |action| per axis: 1 is 1 cm per step
   Until until;              ///< ends the phase early when it returns true
 
-  Phase& within(double metres) { tolerance = metres; return *this; }
-  Phase& at_most(int steps) { max_steps = steps; return *this; }
-  Phase& at_speed(double s) { speed = s; return *this; }
-  Phase& ending_when(Until condition) { until = std::move(condition); return *this; }
+  Phase& within(double metres) {
+    tolerance = metres;
+    return *this;
+  }
+  Phase& at_most(int steps) {
+    max_steps = steps;
+    return *this;
+  }
+  Phase& at_speed(double s) {
+    speed = s;
+    return *this;
+  }
+  Phase& ending_when(Until condition) {
+    until = std::move(condition);
+    return *this;
+  }
 };
 
 /// Go to `target` with the gripper at `grip`.
@@ -50,9 +62,19 @@ inline Phase hold(int steps, double grip) {
   return phase;
 }
 
-/// The phase's start moved by `offset`.
+/// Target helpers: the phase's start moved by `offset`; straight up or down to height `z`; the task's
+/// object point moved by `offset`; the object's (x, y) at height `z`.
 inline Target from_start(const Vec3& offset) {
   return [offset](const MujocoEnv&, const Vec3& start) { return start + offset; };
+}
+inline Target to_height(double z) {
+  return [z](const MujocoEnv&, const Vec3& start) { return Vec3{start.x, start.y, z}; };
+}
+inline Target near_object(const Vec3& offset) {
+  return [offset](const MujocoEnv& env, const Vec3&) { return env.object_pos() + offset; };
+}
+inline Target over_object(double z) {
+  return [z](const MujocoEnv& env, const Vec3&) { return Vec3{env.object_pos().x, env.object_pos().y, z}; };
 }
 
 /// `a` followed by `b`.

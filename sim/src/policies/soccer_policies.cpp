@@ -8,10 +8,10 @@
 namespace rarm::sim::detail {
 namespace {
 
-constexpr double kBallZ = 0.012;        // TCP height whose fingers close across the ball's equator
-constexpr double kLift = 0.03;          // carried this much higher, the ball clears the table
-constexpr double kHoverZ = 0.07;        // the fingertips pass over the ball (0.052 high)
-constexpr double kKickZ = 0.01;         // the closed fingertips meet the ball below its equator
+constexpr double kBallZ = 0.012;  // TCP height whose fingers close across the ball's equator
+constexpr double kLift = 0.03;    // carried this much higher, the ball clears the table
+constexpr double kHoverZ = 0.07;  // the fingertips pass over the ball (0.052 high)
+constexpr double kKickZ = 0.01;   // the closed fingertips meet the ball below its equator
 constexpr double kBallRadius = 0.026;
 constexpr double kFingerFront = 0.015;  // the closed front finger's face is this far ahead of the TCP
 constexpr double kSetUp = 0.2;          // the ball is set down this far in front of the goal (y)
@@ -28,12 +28,8 @@ Vec3 set_down_point(const MujocoEnv& env, double side) {
 // Over the ball, down to `grasp_z`, close, lift.
 std::vector<Phase> pick_up(double grasp_z) {
   return {
-      move([](const MujocoEnv& env, const Vec3&) { return env.object_pos() + Vec3{0.0, 0.0, kHoverZ}; }, kOpen),
-      move([grasp_z](const MujocoEnv& env, const Vec3&) {
-             return Vec3{env.object_pos().x, env.object_pos().y, grasp_z};
-           },
-           kOpen)
-          .within(0.006),
+      move(near_object({0.0, 0.0, kHoverZ}), kOpen),
+      move(over_object(grasp_z), kOpen).within(0.006),
       hold(10, kClosed),
       move(from_start({0.0, 0.0, kLift}), kClosed).at_most(25),
   };
@@ -41,46 +37,38 @@ std::vector<Phase> pick_up(double grasp_z) {
 
 // Carry at the current height to the set-down point.
 Phase carry_to_set_down(double side) {
-  return move([side](const MujocoEnv& env, const Vec3& start) {
-                const Vec3 p = set_down_point(env, side);
-                return Vec3{p.x, p.y, start.z};
-              },
-              kClosed)
-      .within(0.006);
+  auto there = [side](const MujocoEnv& env, const Vec3& start) {
+    const Vec3 p = set_down_point(env, side);
+    return Vec3{p.x, p.y, start.z};
+  };
+  return move(there, kClosed).within(0.006);
 }
 
 // Let go and rise.
-std::vector<Phase> release() {
-  return {
-      hold(8, kOpen),
-      move([](const MujocoEnv&, const Vec3& start) { return Vec3{start.x, start.y, kHoverZ}; }, kOpen),
-  };
-}
+std::vector<Phase> release() { return {hold(8, kOpen), move(to_height(kHoverZ), kOpen)}; }
 
 // Carry the ball to the set-down point `side` metres off the goal's centre line, lower it, let go.
 std::vector<Phase> set_down(double side) {
-  return then({carry_to_set_down(side),
-               move([](const MujocoEnv&, const Vec3& start) { return Vec3{start.x, start.y, kBallZ}; }, kClosed)
-                   .at_most(25)},
-              release());
+  return then({carry_to_set_down(side), move(to_height(kBallZ), kClosed).at_most(25)}, release());
 }
 
-// Close the fingers into a pusher over the ball, drop behind it and push it along +y at `speed` until it
-// is kKickStop from the goal, then stop.
+// Behind the ball (−y), `gap` metres clear of the closed front finger, at height z.
+Vec3 behind_ball(const MujocoEnv& env, double gap, double z) {
+  const Vec3 ball = env.object_pos();
+  return {ball.x, ball.y - kBallRadius - kFingerFront - gap, z};
+}
+
+// Over the ball's back, drop behind it and push it along +y at `speed` until it is kKickStop from the
+// goal, then stop.
 std::vector<Phase> kick(double speed) {
-  auto behind = [](const MujocoEnv& env, double gap, double z) {
-    const Vec3 ball = env.object_pos();
-    return Vec3{ball.x, ball.y - kBallRadius - kFingerFront - gap, z};
-  };
+  auto over_back = [](const MujocoEnv& env, const Vec3&) { return behind_ball(env, 0.03, kHoverZ); };
+  auto behind = [](const MujocoEnv& env, const Vec3&) { return behind_ball(env, 0.03, kKickZ); };
+  auto through = [](const MujocoEnv& env, const Vec3&) { return behind_ball(env, -0.03, kKickZ); };
+  auto near_goal = [](const MujocoEnv& env) { return env.target_pos().y - env.object_pos().y < kKickStop; };
   return {
-      move([behind](const MujocoEnv& env, const Vec3&) { return behind(env, 0.03, kHoverZ); }, kClosed)
-          .within(0.01),
-      move([behind](const MujocoEnv& env, const Vec3&) { return behind(env, 0.03, kKickZ); }, kClosed).within(0.008),
-      move([behind](const MujocoEnv& env, const Vec3&) { return behind(env, -0.03, kKickZ); }, kClosed)
-          .within(0.0)
-          .at_most(100)
-          .at_speed(speed)
-          .ending_when([](const MujocoEnv& env) { return env.target_pos().y - env.object_pos().y < kKickStop; }),
+      move(over_back, kClosed).within(0.01),
+      move(behind, kClosed).within(0.008),
+      move(through, kClosed).within(0.0).at_most(100).at_speed(speed).ending_when(near_goal),
       move(from_start({0.0, -0.02, 0.0}), kClosed),
   };
 }
@@ -92,23 +80,24 @@ std::vector<PolicyDef> soccer_policies() {
       {{"success", FailureMode::kNone,
         "pick the ball up, set it down in front of the goal on its centre line and kick it straight in"},
        [](Rng& rng) {
+         // A gentle kick: the pads' friction spins a ball kicked harder, and at the goal's back net the
+         // spin turns into a roll along the net that ends outside the success radius.
          return then(then(pick_up(kBallZ), set_down(rng.uniform(-0.01, 0.01))), kick(rng.uniform(0.3, 0.4)));
        }},
       {{"grasp_high", FailureMode::kMissedGrasp,
         "close the gripper 5-6 cm too high, carry nothing to the goal and let go over the empty spot"},
-       [](Rng& rng) { return then(then(pick_up(kBallZ + rng.uniform(0.05, 0.06)), {carry_to_set_down(0.0)}), release()); }},
+       [](Rng& rng) {
+         return then(then(pick_up(kBallZ + rng.uniform(0.05, 0.06)), {carry_to_set_down(0.0)}), release());
+       }},
       {{"carry_stall", FailureMode::kStall,
         "pick the ball up, carry it 30-50 % of the way to the goal and freeze there, holding it"},
        [](Rng& rng) {
          const double fraction = rng.uniform(0.3, 0.5);
-         return then(pick_up(kBallZ), {move([fraction](const MujocoEnv& env, const Vec3& start) {
-                                              const Vec3 to = set_down_point(env, 0.0) - start;
-                                              return start + Vec3{fraction * to.x, fraction * to.y, 0.0};
-                                            },
-                                            kClosed)
-                                           .within(0.004)
-                                           .at_most(200)
-                                           .at_speed(0.6)});
+         auto part_way = [fraction](const MujocoEnv& env, const Vec3& start) {
+           const Vec3 to = set_down_point(env, 0.0) - start;
+           return start + Vec3{fraction * to.x, fraction * to.y, 0.0};
+         };
+         return then(pick_up(kBallZ), {move(part_way, kClosed).within(0.004).at_most(200).at_speed(0.6)});
        }},
       {{"kick_away", FailureMode::kWrongWay, "get between the ball and the goal and kick the ball towards the robot"},
        [](Rng& rng) {
@@ -117,18 +106,15 @@ std::vector<PolicyDef> soccer_policies() {
            const Vec3 ball = env.object_pos();
            return Vec3{ball.x, ball.y + kBallRadius + kFingerFront + gap, z};
          };
+         auto over_front = [in_front](const MujocoEnv& env, const Vec3&) { return in_front(env, 0.03, kHoverZ); };
+         auto front = [in_front](const MujocoEnv& env, const Vec3&) { return in_front(env, 0.03, kKickZ); };
+         auto through = [in_front](const MujocoEnv& env, const Vec3&) { return in_front(env, -0.03, kKickZ); };
+         auto rolled_away = [](const MujocoEnv& env) { return env.initial_object_pos().y - env.object_pos().y > 0.08; };
          return std::vector<Phase>{
              hold(8, kClosed),
-             move([in_front](const MujocoEnv& env, const Vec3&) { return in_front(env, 0.03, kHoverZ); }, kClosed),
-             move([in_front](const MujocoEnv& env, const Vec3&) { return in_front(env, 0.03, kKickZ); }, kClosed)
-                 .within(0.008),
-             move([in_front](const MujocoEnv& env, const Vec3&) { return in_front(env, -0.03, kKickZ); }, kClosed)
-                 .within(0.0)
-                 .at_most(100)
-                 .at_speed(speed)
-                 .ending_when([](const MujocoEnv& env) {
-                   return env.initial_object_pos().y - env.object_pos().y > 0.08;
-                 }),
+             move(over_front, kClosed),
+             move(front, kClosed).within(0.008),
+             move(through, kClosed).within(0.0).at_most(100).at_speed(speed).ending_when(rolled_away),
              move(from_start({0.0, 0.02, 0.0}), kClosed),
          };
        }},

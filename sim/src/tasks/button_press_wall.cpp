@@ -27,7 +27,6 @@ class ButtonPressWall final : public Task {
     data.qvel[button_dof_] = 0.0;
     mj_forward(&model, &data);
     target_ = vec3_at(data.site_xpos + 3 * hole_site_);
-
     initial_object_ = object_pos(data);
   }
 
@@ -54,8 +53,6 @@ class ButtonPressWall final : public Task {
 
 }  // namespace
 
-std::unique_ptr<Task> make_button_press_wall(const mjModel& model) {
-  return std::make_unique<ButtonPressWall>(model);
-}
+std::unique_ptr<Task> make_button_press_wall(const mjModel& model) { return std::make_unique<ButtonPressWall>(model); }
 
 }  // namespace rarm::sim::detail

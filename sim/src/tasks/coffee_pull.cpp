@@ -27,7 +27,6 @@ class CoffeePull final : public Task {
     set_site_pos(model, goal_site_, target_);
     mj_forward(&model, &data);
     initial_distance_ = norm(object_pos(data) - target_);
-
     initial_object_ = object_pos(data);
   }
 

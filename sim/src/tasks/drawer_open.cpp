@@ -24,7 +24,6 @@ class DrawerOpen final : public Task {
     target_ = drawer_pos + Vec3{0.0, -0.16 - 0.2, 0.09};
     set_site_pos(model, goal_site_, target_);
     mj_forward(&model, &data);
-
     initial_object_ = object_pos(data);
   }
 

@@ -27,7 +27,6 @@ class Soccer final : public Task {
     place_free_body(model, data, ball_joint_, ball);
     mj_forward(&model, &data);
     initial_distance_ = norm(object_pos(data) - target_);
-
     initial_object_ = object_pos(data);
   }
 

@@ -3,12 +3,12 @@
 // frame_skip 5, fixed-length episodes, seeded resets.
 #pragma once
 
+#include <mujoco/mujoco.h>
+
 #include <array>
 #include <cstdint>
 #include <filesystem>
 #include <memory>
-
-#include <mujoco/mujoco.h>
 
 #include "rarm/sim/mujoco_support.h"
 #include "rarm/sim/task.h"
@@ -20,12 +20,12 @@ namespace rarm::sim {
 /// up to kActionScale metres per step; gripper +1 closes the fingers, −1 opens them.
 using Action = std::array<double, 4>;
 
-inline constexpr int kFrameSkip = 5;           ///< mj_step calls per env step (0.0025 s each)
-inline constexpr int kMaxPathLength = 500;     ///< Meta-World's episode length
-inline constexpr double kActionScale = 0.01;   ///< metres of mocap motion per unit action
+inline constexpr int kFrameSkip = 5;                ///< mj_step calls per env step (0.0025 s each)
+inline constexpr int kMaxPathLength = 500;          ///< Meta-World's episode length
+inline constexpr double kActionScale = 0.01;        ///< metres of mocap motion per unit action
 inline constexpr Vec3 kMocapLow{-0.5, 0.40, 0.05};  ///< bounds of the mocap target (= hand_low/high)
 inline constexpr Vec3 kMocapHigh{0.5, 1.0, 0.5};
-inline constexpr int kResetHandSteps = 50;     ///< _reset_hand: env steps that settle the hand
+inline constexpr int kResetHandSteps = 50;  ///< _reset_hand: env steps that settle the hand
 
 struct StepResult {
   bool success = false;    ///< the task's success test on the new state (false once unstable)
@@ -58,9 +58,9 @@ class MujocoEnv {
   int max_steps() const { return max_steps_; }
   int steps_taken() const { return steps_; }
 
-  Vec3 hand_pos() const;         ///< origin of the "hand" body
-  Vec3 tcp_center() const;       ///< mean of the two fingertip sites (Meta-World's tcp_center)
-  Vec3 mocap_pos() const;        ///< where the weld pulls the hand
+  Vec3 hand_pos() const;           ///< origin of the "hand" body
+  Vec3 tcp_center() const;         ///< mean of the two fingertip sites (Meta-World's tcp_center)
+  Vec3 mocap_pos() const;          ///< where the weld pulls the hand
   double gripper_opening() const;  ///< finger distance / 0.1 m, clipped to [0, 1] (obs[3])
   Vec3 object_pos() const { return task_->object_pos(*data_); }
   Vec3 initial_object_pos() const { return task_->initial_object_pos(); }

@@ -3,11 +3,11 @@
 // target are, when they count as solved and how far along they are.
 #pragma once
 
+#include <mujoco/mujoco.h>
+
 #include <array>
 #include <memory>
 #include <string_view>
-
-#include <mujoco/mujoco.h>
 
 #include "rarm/sim/rng.h"
 #include "rarm/sim/vec3.h"
@@ -16,8 +16,8 @@ namespace rarm::sim {
 
 enum class TaskId { kDrawerOpen, kButtonPressWall, kCoffeePull, kSoccer };
 
-inline constexpr std::array<TaskId, 4> kAllTasks = {TaskId::kDrawerOpen, TaskId::kButtonPressWall,
-                                                    TaskId::kCoffeePull, TaskId::kSoccer};
+inline constexpr std::array<TaskId, 4> kAllTasks = {TaskId::kDrawerOpen, TaskId::kButtonPressWall, TaskId::kCoffeePull,
+                                                    TaskId::kSoccer};
 
 /// Meta-World's name without the version suffix: "drawer-open", "button-press-wall", "coffee-pull",
 /// "soccer".

@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
-// Progress bars on stderr for work that may take longer than about a second.
+// Progress bars on stderr for work that may take longer than about a second, shared by the rarm and
+// rarm-sim tools.
 //
 // Nothing is drawn during the first second, so quick work stays silent. On a terminal the bar is redrawn in
 // place (carriage return) at most ten times a second and shows done/total, percent, rate and ETA. When
