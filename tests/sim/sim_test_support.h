@@ -21,11 +21,13 @@ inline std::filesystem::path metaworld_assets() {
   return {};
 }
 
+inline constexpr const char* kNoAssets =
+    "Meta-World assets not found: set RARM_METAWORLD_ASSETS to Meta-World's assets folder "
+    "(CI: ../shared/data/metaworld/assets)";
+
 }  // namespace rarm::sim::test
 
 /// Declares `dir` as the assets folder, or skips the test with a message saying how to provide one.
-#define RARM_SIM_ASSETS_OR_SKIP(dir)                                                                    \
-  const std::filesystem::path dir = ::rarm::sim::test::metaworld_assets();                               \
-  if (dir.empty())                                                                                      \
-    GTEST_SKIP() << "Meta-World assets not found: set RARM_METAWORLD_ASSETS to Meta-World's assets folder " \
-                    "(CI: ../shared/data/metaworld/assets)"
+#define RARM_SIM_ASSETS_OR_SKIP(dir)                                       \
+  const std::filesystem::path dir = ::rarm::sim::test::metaworld_assets(); \
+  if (dir.empty()) GTEST_SKIP() << ::rarm::sim::test::kNoAssets
