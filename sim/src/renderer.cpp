@@ -1,10 +1,10 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "rarm/sim/renderer.h"
 
-#include <GL/osmesa.h>
-
 #include <algorithm>
 #include <string>
+
+#include <GL/osmesa.h>
 
 #include "rarm/sim/mujoco_support.h"
 

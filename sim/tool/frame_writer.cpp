@@ -2,11 +2,12 @@
 #include "frame_writer.h"
 
 #include <cstdio>
+#include <stdexcept>
+
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
-#include <stdexcept>
 
 namespace rarm::sim::tool {
 

@@ -2,10 +2,10 @@
 // Small helpers shared by the task implementations (internal).
 #pragma once
 
-#include <mujoco/mujoco.h>
-
 #include <algorithm>
 #include <memory>
+
+#include <mujoco/mujoco.h>
 
 #include "rarm/sim/rng.h"
 #include "rarm/sim/task.h"

@@ -3,12 +3,12 @@
 // frame_skip 5, fixed-length episodes, seeded resets.
 #pragma once
 
-#include <mujoco/mujoco.h>
-
 #include <array>
 #include <cstdint>
 #include <filesystem>
 #include <memory>
+
+#include <mujoco/mujoco.h>
 
 #include "rarm/sim/mujoco_support.h"
 #include "rarm/sim/task.h"

@@ -3,12 +3,12 @@
 // XML loading and name lookups that fail loudly.
 #pragma once
 
-#include <mujoco/mujoco.h>
-
 #include <filesystem>
 #include <memory>
 #include <stdexcept>
 #include <string>
+
+#include <mujoco/mujoco.h>
 
 namespace rarm::sim {
 

@@ -3,12 +3,12 @@
 // per renderer.
 #pragma once
 
-#include <mujoco/mujoco.h>
-
 #include <cstdint>
 #include <memory>
 #include <string>
 #include <vector>
+
+#include <mujoco/mujoco.h>
 
 struct osmesa_context;  // <GL/osmesa.h>'s OSMesaContext, declared so that users need no GL headers
 

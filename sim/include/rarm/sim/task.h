@@ -3,11 +3,11 @@
 // target are, when they count as solved and how far along they are.
 #pragma once
 
-#include <mujoco/mujoco.h>
-
 #include <array>
 #include <memory>
 #include <string_view>
+
+#include <mujoco/mujoco.h>
 
 #include "rarm/sim/rng.h"
 #include "rarm/sim/vec3.h"
