@@ -6,11 +6,11 @@
 namespace rarm::sim::detail {
 namespace {
 
-class CoffeePull final : public Task {
+class CoffeePull final : public ObjectToGoalTask {
  public:
   explicit CoffeePull(const mjModel& model)
-      : mug_(require_id(model, mjOBJ_BODY, "obj")),
-        mug_joint_(free_joint_of(model, mug_)),
+      : ObjectToGoalTask(require_id(model, mjOBJ_BODY, "obj"), /*radius=*/0.07),
+        mug_joint_(free_joint_of(model, object_body())),
         machine_(require_id(model, mjOBJ_BODY, "coffee_machine")),
         goal_site_(require_id(model, mjOBJ_SITE, "mug_goal")) {}
 
@@ -26,28 +26,13 @@ class CoffeePull final : public Task {
     set_body_pos(model, machine_, mug + Vec3{0.0, 0.22, 0.0});  // the mug starts under the spout
     set_site_pos(model, goal_site_, target_);
     mj_forward(&model, &data);
-    initial_distance_ = norm(object_pos(data) - target_);
-    initial_object_ = object_pos(data);
-  }
-
-  Vec3 object_pos(const mjData& data) const override { return body_pos(data, mug_); }
-  Vec3 initial_object_pos() const override { return initial_object_; }
-  Vec3 target_pos() const override { return target_; }
-  bool success(const mjData& data) const override { return norm(object_pos(data) - target_) <= 0.07; }
-
-  // 1 − (mug-to-goal distance) / (that distance at reset).
-  double progress(const mjData& data) const override {
-    return clamp01(1.0 - norm(object_pos(data) - target_) / initial_distance_);
+    record_start(data);
   }
 
  private:
-  int mug_;
   int mug_joint_;
   int machine_;
   int goal_site_;
-  Vec3 target_;
-  Vec3 initial_object_;
-  double initial_distance_ = 1.0;
 };
 
 }  // namespace

@@ -6,11 +6,11 @@
 namespace rarm::sim::detail {
 namespace {
 
-class Soccer final : public Task {
+class Soccer final : public ObjectToGoalTask {
  public:
   explicit Soccer(const mjModel& model)
-      : ball_(require_id(model, mjOBJ_BODY, "soccer_ball")),
-        ball_joint_(free_joint_of(model, ball_)),
+      : ObjectToGoalTask(require_id(model, mjOBJ_BODY, "soccer_ball"), /*radius=*/0.07),
+        ball_joint_(free_joint_of(model, object_body())),
         goal_(require_id(model, mjOBJ_BODY, "goal_whole")),
         goal_site_(require_id(model, mjOBJ_SITE, "goal")) {}
 
@@ -26,28 +26,13 @@ class Soccer final : public Task {
     set_site_pos(model, goal_site_, target_);
     place_free_body(model, data, ball_joint_, ball);
     mj_forward(&model, &data);
-    initial_distance_ = norm(object_pos(data) - target_);
-    initial_object_ = object_pos(data);
-  }
-
-  Vec3 object_pos(const mjData& data) const override { return body_pos(data, ball_); }
-  Vec3 initial_object_pos() const override { return initial_object_; }
-  Vec3 target_pos() const override { return target_; }
-  bool success(const mjData& data) const override { return norm(object_pos(data) - target_) <= 0.07; }
-
-  // 1 − (ball-to-goal distance) / (that distance at reset).
-  double progress(const mjData& data) const override {
-    return clamp01(1.0 - norm(object_pos(data) - target_) / initial_distance_);
+    record_start(data);
   }
 
  private:
-  int ball_;
   int ball_joint_;
   int goal_;
   int goal_site_;
-  Vec3 target_;
-  Vec3 initial_object_;
-  double initial_distance_ = 1.0;
 };
 
 }  // namespace

@@ -46,6 +46,37 @@ void place_free_body(const mjModel& model, mjData& data, int joint, const Vec3& 
 
 inline double clamp01(double v) { return std::clamp(v, 0.0, 1.0); }
 
+/// A task whose success is a loose object ending within `radius` of a goal point (coffee-pull, soccer).
+/// Progress is 1 − (object-to-goal distance) / (that distance at reset).
+class ObjectToGoalTask : public Task {
+ public:
+  ObjectToGoalTask(int object_body, double radius) : object_(object_body), radius_(radius) {}
+
+  Vec3 object_pos(const mjData& data) const override { return body_pos(data, object_); }
+  Vec3 initial_object_pos() const override { return initial_object_; }
+  Vec3 target_pos() const override { return target_; }
+  bool success(const mjData& data) const override { return norm(object_pos(data) - target_) <= radius_; }
+  double progress(const mjData& data) const override {
+    return clamp01(1.0 - norm(object_pos(data) - target_) / initial_distance_);
+  }
+
+ protected:
+  /// Called by reset() once the object and `target_` are placed and the state is forwarded.
+  int object_body() const { return object_; }
+  void record_start(const mjData& data) {
+    initial_distance_ = norm(object_pos(data) - target_);
+    initial_object_ = object_pos(data);
+  }
+
+  Vec3 target_;
+
+ private:
+  int object_;
+  double radius_;
+  Vec3 initial_object_;
+  double initial_distance_ = 1.0;
+};
+
 std::unique_ptr<Task> make_drawer_open(const mjModel& model);
 std::unique_ptr<Task> make_button_press_wall(const mjModel& model);
 std::unique_ptr<Task> make_coffee_pull(const mjModel& model);
