@@ -28,7 +28,9 @@ message(STATUS "rarm: Meta-World simulation layer with ${MUJOCO_LIBRARY}")
 add_library(rarm_sim STATIC
   src/rng.cpp
   src/mujoco_support.cpp
+  src/sawyer_control.cpp
   src/mujoco_env.cpp
+  src/play.cpp
   src/renderer.cpp
   src/episode.cpp
   src/benchmark_plan.cpp
@@ -65,6 +67,7 @@ add_executable(rarm_sim_tool
   tool/cmd_render.cpp
   tool/cmd_benchmark.cpp
   tool/cmd_timing.cpp
+  tool/cmd_play.cpp
 )
 set_target_properties(rarm_sim_tool PROPERTIES OUTPUT_NAME rarm-sim)
 rarm_set_warnings(rarm_sim_tool)

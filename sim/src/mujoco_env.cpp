@@ -6,34 +6,21 @@
 #include <stdexcept>
 #include <string>
 
+#include "sawyer_control.h"
+
 namespace rarm::sim {
 namespace {
-
-// Meta-World v2's weld in the 11-value eq_data layout of MuJoCo 2.2.2: anchor 0, relative pose identity,
-// torquescale 1. (v3's [.., −1,0,0,0, 5] was tuned for MuJoCo ≥ 3 and breaks on older versions.)
-constexpr double kV2Weld[11] = {0, 0, 0, 0, 0, 0, 1, 0, 0, 0, 1};
-// The hand points down: Meta-World's fixed mocap_quat [1, 0, 1, 0] (MuJoCo normalises it).
-constexpr double kHandQuat[4] = {1, 0, 1, 0};
 
 int checked_steps(int max_steps) {
   if (max_steps < 1) throw std::invalid_argument("max_steps must be >= 1, got " + std::to_string(max_steps));
   return max_steps;
 }
 
-void set_v2_welds(mjModel& model) {
-  static_assert(mjNEQDATA == 11, "the weld layout below is MuJoCo 2.2.2's");
-  for (int i = 0; i < model.neq; ++i)
-    if (model.eq_type[i] == mjEQ_WELD) std::copy(kV2Weld, kV2Weld + 11, model.eq_data + i * mjNEQDATA);
-}
-
 }  // namespace
 
 MujocoEnv::MujocoEnv(const std::filesystem::path& assets_dir, TaskId task, int max_steps)
     : task_id_(task), max_steps_(checked_steps(max_steps)), model_(load_model(assets_dir / scene_xml(task))) {
-  if (model_->nmocap != 1 || model_->nu != 2)
-    throw MujocoError("not a Meta-World Sawyer scene (want 1 mocap body and 2 actuators): " +
-                      (assets_dir / scene_xml(task)).string());
-  set_v2_welds(*model_);
+  detail::prepare_sawyer_scene(*model_, assets_dir / scene_xml(task));
   data_ = make_data(*model_);
   task_ = make_task(task, *model_);
   hand_body_ = require_id(*model_, mjOBJ_BODY, "hand");
@@ -74,25 +61,11 @@ StepResult MujocoEnv::step(const Action& action) {
   return {success(), progress(), steps_ >= max_steps_, unstable_};
 }
 
-void MujocoEnv::set_mocap(const Vec3& pos) {
-  data_->mocap_pos[0] = pos.x;
-  data_->mocap_pos[1] = pos.y;
-  data_->mocap_pos[2] = pos.z;
-  std::copy(kHandQuat, kHandQuat + 4, data_->mocap_quat);
-}
+void MujocoEnv::set_mocap(const Vec3& pos) { detail::set_mocap_target(*data_, pos); }
 
-void MujocoEnv::simulate(double gripper) {
-  data_->ctrl[0] = gripper;
-  data_->ctrl[1] = -gripper;
-  for (int i = 0; i < kFrameSkip; ++i) mj_step(model_.get(), data_.get());
-  // mj_step leaves positions of the state before its last integration; bring them up to date.
-  mj_forward(model_.get(), data_.get());
-}
+void MujocoEnv::simulate(double gripper) { detail::simulate_env_step(*model_, *data_, gripper); }
 
-bool MujocoEnv::saw_bad_numbers() const {
-  return data_->warning[mjWARN_BADQPOS].number > 0 || data_->warning[mjWARN_BADQVEL].number > 0 ||
-         data_->warning[mjWARN_BADQACC].number > 0;
-}
+bool MujocoEnv::saw_bad_numbers() const { return detail::saw_bad_numbers(*data_); }
 
 Vec3 MujocoEnv::hand_pos() const { return vec3_at(data_->xpos + 3 * hand_body_); }
 

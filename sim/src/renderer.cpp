@@ -34,8 +34,8 @@ Renderer::Renderer(const mjModel& model, const RenderOptions& options) : model_(
     throw MujocoError("render size must be 1.." + std::to_string(kMaxSide) + " per side, got " +
                       std::to_string(options.width) + "x" + std::to_string(options.height));
   if (options.msaa_samples < 0) throw MujocoError("msaa_samples must be >= 0");
-  const int camera = require_id(model, mjOBJ_CAMERA, options.camera);
-  turned_ = films_upside_down(model, camera);
+  const int camera = options.orbit ? -1 : require_id(model, mjOBJ_CAMERA, options.camera);
+  turned_ = camera >= 0 && films_upside_down(model, camera);
 
   gl_buffer_.resize(static_cast<size_t>(options.width) * options.height * 4);
   gl_context_.reset(OSMesaCreateContextExt(OSMESA_RGBA, 24, 8, 0, nullptr));
@@ -64,8 +64,18 @@ Renderer::Renderer(const mjModel& model, const RenderOptions& options) : model_(
   scene_.flags[mjRND_REFLECTION] = options.reflections;
   mjv_defaultOption(&visual_options_);
   mjv_defaultCamera(&camera_);
-  camera_.type = mjCAMERA_FIXED;
-  camera_.fixedcamid = camera;
+  if (options.orbit) {
+    camera_.type = mjCAMERA_FREE;
+    camera_.lookat[0] = options.orbit->lookat.x;
+    camera_.lookat[1] = options.orbit->lookat.y;
+    camera_.lookat[2] = options.orbit->lookat.z;
+    camera_.distance = options.orbit->distance;
+    camera_.azimuth = options.orbit->azimuth;
+    camera_.elevation = options.orbit->elevation;
+  } else {
+    camera_.type = mjCAMERA_FIXED;
+    camera_.fixedcamid = camera;
+  }
   raw_.resize(static_cast<size_t>(options.width) * options.height * 3);
 }
 

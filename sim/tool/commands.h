@@ -8,5 +8,6 @@ int cmd_list(int argc, char** argv);
 int cmd_render(int argc, char** argv);
 int cmd_benchmark(int argc, char** argv);
 int cmd_timing(int argc, char** argv);
+int cmd_play(int argc, char** argv);
 
 }  // namespace rarm::sim::tool

@@ -15,6 +15,9 @@ constexpr const char* kUsage = R"(usage: rarm-sim COMMAND [options]
   render    --task T --out PATH [--policy P] [--seed S] [--steps N]
                                one episode: PATH.mp4 and/or PATH/ (PNG frames) plus PATH.json
   benchmark --out DIR          the fixed benchmark set (4 tasks x 21 episodes) and DIR/manifest.json
+  play      --out DIR [--clips N (1000)] [--frames F (64)] [--seed S (7000000)] [--jobs J (2)]
+                               task-agnostic play clips on non-benchmark scenes, for pretraining:
+                               DIR/play/NNNNN/ (PNG frames) and DIR/manifest.json
   timing    [--task T] [--frames N (100)] [--runs R (5)]
                                ms per env step and per rendered frame (median)
 
@@ -38,6 +41,7 @@ int main(int argc, char** argv) {
     if (command == "render") return cmd_render(argc, argv);
     if (command == "benchmark") return cmd_benchmark(argc, argv);
     if (command == "timing") return cmd_timing(argc, argv);
+    if (command == "play") return cmd_play(argc, argv);
     if (command == "-h" || command == "--help" || command == "help") {
       std::fputs(kUsage, stdout);
       return 0;

@@ -5,14 +5,26 @@
 
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include <mujoco/mujoco.h>
 
+#include "rarm/sim/vec3.h"
+
 struct osmesa_context;  // <GL/osmesa.h>'s OSMesaContext, declared so that users need no GL headers
 
 namespace rarm::sim {
+
+/// A camera orbiting a point (MuJoCo's free camera): it looks at `lookat` from `distance` metres, turned
+/// `azimuth` degrees about the world z axis and tilted `elevation` degrees (negative: looking down).
+struct OrbitCamera {
+  Vec3 lookat;
+  double distance = 1.5;
+  double azimuth = 90;
+  double elevation = -30;
+};
 
 /// The settings that decide the pixels. A dataset must keep them fixed: a reward model trained on frames
 /// without shadows sees frames with shadows as a different world.
@@ -20,6 +32,7 @@ struct RenderOptions {
   int width = 128;
   int height = 128;
   std::string camera = "corner2";  ///< a camera of the model, by name
+  std::optional<OrbitCamera> orbit;  ///< when set, used instead of `camera`
   /// Off by default: on llvmpipe, Meta-World's shadows (4096² shadow map) make a frame ~5× slower, and
   /// with its reflections and 4× MSAA ~10× (sim/README.md has the numbers).
   bool shadows = false;
