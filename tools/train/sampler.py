@@ -45,8 +45,18 @@ def min_frames(model_cfg: ModelConfig, cfg: SamplerConfig) -> int:
 
 
 class ClipSampler:
-    def __init__(self, videos: list[dict], model_cfg: ModelConfig, cfg: SamplerConfig, seed: int):
-        self.videos = videos
+    """Draws batches from `sources`, lists of videos (e.g. real clips and rendered play clips): each video
+    of a batch comes from a source drawn with probability `weights` (default: proportional to size)."""
+
+    def __init__(self, sources: list[list[dict]], model_cfg: ModelConfig, cfg: SamplerConfig, seed: int,
+                 weights: list[float] | None = None):
+        if not sources or any(not s for s in sources):
+            raise ValueError("every data source needs at least one video")
+        weights = [float(len(s)) for s in sources] if weights is None else [float(w) for w in weights]
+        if len(weights) != len(sources) or min(weights) < 0 or sum(weights) <= 0:
+            raise ValueError(f"need one non-negative weight per source, got {weights} for {len(sources)}")
+        self.sources = sources
+        self.weights = np.asarray(weights) / sum(weights)
         self.model_cfg = model_cfg
         self.cfg = cfg
         self.rng = np.random.default_rng(seed)
@@ -55,14 +65,27 @@ class ClipSampler:
 
     def batch(self, n_videos: int) -> np.ndarray:
         """float32 [n_videos · clips_per_video, T, 3, S, S]; clips ordered by video, then by clip_roles."""
-        chosen = self.rng.choice(len(self.videos), size=n_videos, replace=False)
-        return np.stack([clip for v in chosen for clip in self._video_clips(self.videos[v]["frames"])])
+        if n_videos > sum(len(s) for s in self.sources):
+            raise ValueError(f"a batch of {n_videos} videos needs at least that many videos in the sources")
+        counts = self.rng.multinomial(n_videos, self.weights)
+        chosen = [source[i] for source, count in zip(self.sources, counts)
+                  for i in self.rng.choice(len(source), size=min(count, len(source)), replace=False)]
+        while len(chosen) < n_videos:  # a source smaller than its share: top up from all sources
+            source = self.sources[int(self.rng.choice(len(self.sources), p=self.weights))]
+            candidate = source[int(self.rng.integers(len(source)))]
+            if all(candidate is not c for c in chosen):
+                chosen.append(candidate)
+        return np.stack([clip for video in chosen for clip in self._video_clips(video["frames"])])
 
     def _video_clips(self, frames: np.ndarray) -> list[np.ndarray]:
+        indices, flip = self.clip_plan(frames.shape[0])
+        return [self.augment(frames[idx], flip) for idx in indices]
+
+    def clip_plan(self, n: int) -> tuple[list[np.ndarray], bool]:
+        """Frame indices of one video's clips, in clip_roles order, and its flip decision."""
         cfg, T = self.cfg, self.model_cfg.clip_length
         stride = int(self.rng.choice(cfg.strides))
         span = (T - 1) * stride + 1
-        n = frames.shape[0]
         while 2 * (span + cfg.region_clips) >= n and stride > 1:  # short video: fall back to a smaller stride
             stride -= 1
             span = (T - 1) * stride + 1
@@ -81,21 +104,19 @@ class ClipSampler:
 
         def clip_at(first: int, reverse: bool = False) -> np.ndarray:
             idx = first + stride * np.arange(T)
-            if reverse:
-                idx = idx[::-1]
-            return self._augment(frames[idx], flip)
+            return idx[::-1].copy() if reverse else idx
 
-        clips = [clip_at(start + int(self.rng.integers(0, cfg.region_clips + 1)))]
-        for _ in range(cfg.positives):
-            clips.append(clip_at(start + int(self.rng.integers(0, cfg.region_clips + 1))))
-        for _ in range(cfg.disjoint_negatives):
-            clips.append(clip_at(int(self.rng.integers(lo, hi + 1))))
-        for _ in range(cfg.reversed_negatives):
-            clips.append(clip_at(start + int(self.rng.integers(0, cfg.region_clips + 1)), reverse=True))
-        return clips
+        def in_region() -> int:
+            return start + int(self.rng.integers(0, cfg.region_clips + 1))
 
-    def _augment(self, frames: np.ndarray, flip: bool) -> np.ndarray:
-        """[T, H, W, 3] uint8 → [T, 3, S, S] normalised, one crop and one jitter for the whole clip."""
+        indices = [clip_at(in_region())]
+        indices += [clip_at(in_region()) for _ in range(cfg.positives)]
+        indices += [clip_at(int(self.rng.integers(lo, hi + 1))) for _ in range(cfg.disjoint_negatives)]
+        indices += [clip_at(in_region(), reverse=True) for _ in range(cfg.reversed_negatives)]
+        return indices, flip
+
+    def augment(self, frames: np.ndarray, flip: bool) -> np.ndarray:
+        """[T, H, W, 3] uint8 → [T, 3, S, S] normalised, one crop and one jitter for all the frames."""
         cfg, S = self.cfg, self.model_cfg.image_size
         h, w = frames.shape[1:3]
         area = h * w * self.rng.uniform(*cfg.crop_scale)

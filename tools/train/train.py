@@ -5,8 +5,11 @@
   /usr/bin/python3 -m train.train --out runs/rarm-tiny --minutes 90        (from tools/; CPU or CUDA)
   /usr/bin/python3 -m train.train --out runs/rarm-tiny --resume            (continues a run)
 
-Writes into --out: checkpoint.pt (model, optimiser, schedule, RNG; every --save-every steps), loss.csv,
-loss.png, config.json (the run's settings and data) and model.safetensors (the exported rarm checkpoint).
+  /usr/bin/python3 -m train.train --out runs/x --data ../../shared/data/videos:0.3 --data ../runs/play:0.7
+
+Writes into --out: untrained.safetensors (the initial weights, the "untrained network" baseline),
+checkpoint.pt (model, optimiser, schedule, RNG; every --save-every steps), loss.csv, loss.png, config.json
+(the run's settings and every video it used) and model.safetensors (the exported rarm checkpoint).
 """
 from __future__ import annotations
 
@@ -42,13 +45,14 @@ TINY = ModelConfig(image_size=128, patch_size=16, encoder_dim=192, encoder_layer
 class BatchStream(torch.utils.data.IterableDataset):
     """Endless batches from a ClipSampler, built in a worker process so sampling overlaps compute."""
 
-    def __init__(self, videos, cfg: ModelConfig, sampler_cfg: SamplerConfig, batch_videos: int, seed: int):
-        self.args = (videos, cfg, sampler_cfg, batch_videos, seed)
+    def __init__(self, sources, weights, cfg: ModelConfig, sampler_cfg: SamplerConfig, batch_videos: int,
+                 seed: int):
+        self.args = (sources, weights, cfg, sampler_cfg, batch_videos, seed)
 
     def __iter__(self):
-        videos, cfg, sampler_cfg, batch_videos, seed = self.args
+        sources, weights, cfg, sampler_cfg, batch_videos, seed = self.args
         worker = torch.utils.data.get_worker_info()
-        sampler = ClipSampler(videos, cfg, sampler_cfg, seed + (worker.id if worker else 0))
+        sampler = ClipSampler(sources, cfg, sampler_cfg, seed + (worker.id if worker else 0), weights)
         while True:
             yield torch.from_numpy(sampler.batch(batch_videos))
 
@@ -88,11 +92,21 @@ def plot_loss(log_path: pathlib.Path, png_path: pathlib.Path) -> None:
     plt.close(fig)
 
 
+def parse_source(text: str) -> tuple[pathlib.Path, float]:
+    """DIR or DIR:WEIGHT."""
+    folder, _, weight = text.rpartition(":") if ":" in text else (text, "", "")
+    try:
+        return pathlib.Path(folder), float(weight) if weight else 1.0
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--data {text!r}: the weight after ':' must be a number")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--data", type=pathlib.Path, action="append",
-                        help="folders with manifest.json and frame folders (repeatable); default: the shared "
-                             "real videos")
+    parser.add_argument("--data", type=parse_source, action="append",
+                        help="DIR[:WEIGHT]: a folder with manifest.json and frame folders (repeatable); each "
+                             "video of a batch comes from a folder drawn with probability ∝ WEIGHT (default "
+                             "1); default: the shared real videos only")
     parser.add_argument("--out", type=pathlib.Path, required=True)
     parser.add_argument("--minutes", type=float, default=90.0, help="wall-clock budget of the schedule")
     parser.add_argument("--steps", type=int, default=0, help="fixed step count instead of --minutes")
@@ -111,10 +125,11 @@ def main() -> None:
     torch.set_num_threads(args.threads)
     device = torch.device("cuda" if torch.cuda.is_available() else "cpu")
     args.out.mkdir(parents=True, exist_ok=True)
-    data_dirs = args.data or [ROOT.parent / "shared/data/videos"]
+    data = args.data or [(ROOT.parent / "shared/data/videos", 1.0)]
     sampler_cfg = SamplerConfig()
     cfg = TINY
-    videos = [v for d in data_dirs for v in load_videos(d, min_frames(cfg, sampler_cfg))]
+    sources = [load_videos(folder, min_frames(cfg, sampler_cfg)) for folder, _ in data]
+    weights = [weight for _, weight in data]
     roles = clip_roles(sampler_cfg)
 
     model = RarmModel(cfg)
@@ -132,18 +147,22 @@ def main() -> None:
         optimiser.load_state_dict(saved["optimiser"])
         state = saved["state"]
         torch.set_rng_state(saved["torch_rng"])
-    elif log_path.exists():
-        log_path.unlink()
+    else:
+        if log_path.exists():
+            log_path.unlink()
+        checkpoint.export(model, args.out / "untrained.safetensors")
     (args.out / "config.json").write_text(json.dumps({
         "model": dataclasses.asdict(cfg), "sampler": dataclasses.asdict(sampler_cfg),
         "args": {k: str(v) for k, v in vars(args).items()},
-        "videos": [v["id"] for v in videos], "device": str(device)}, indent=2))
+        "data": [{"folder": str(folder), "weight": weight, "videos": [v["id"] for v in videos]}
+                 for (folder, weight), videos in zip(data, sources)],
+        "device": str(device)}, indent=2))
 
-    stream = torch.utils.data.DataLoader(BatchStream(videos, cfg, sampler_cfg, args.batch_videos,
+    stream = torch.utils.data.DataLoader(BatchStream(sources, weights, cfg, sampler_cfg, args.batch_videos,
                                                      args.seed * 1000 + state["step"]),
                                          batch_size=None, num_workers=1, prefetch_factor=4)
-    print(f"{len(videos)} videos, {len(roles) * args.batch_videos} clips per step, device {device}",
-          file=sys.stderr)
+    print(f"{' + '.join(str(len(s)) for s in sources)} videos, {len(roles) * args.batch_videos} clips per "
+          f"step, device {device}", file=sys.stderr)
 
     def save():
         torch.save({"model": model.state_dict(), "optimiser": optimiser.state_dict(), "state": state,

@@ -11,7 +11,8 @@ import numpy as np
 
 def load_videos(root: pathlib.Path, min_frames: int, short_side: int = 160) -> list[dict]:
     """Every sequence of root/manifest.json as {"id", "frames": uint8 [N, H, W, 3] RGB}, skipping ones with
-    fewer than `min_frames` frames. Frames are resized so the short side is `short_side`."""
+    fewer than `min_frames` frames. Frames with a short side above `short_side` are shrunk to it (smaller
+    ones are kept: the random resized crop scales them anyway)."""
     manifest = json.loads((root / "manifest.json").read_text())
     videos = []
     for entry in manifest:
@@ -26,7 +27,7 @@ def load_videos(root: pathlib.Path, min_frames: int, short_side: int = 160) -> l
                 raise IOError(f"{path}: cannot decode")
             h, w = bgr.shape[:2]
             scale = short_side / min(h, w)
-            if scale != 1.0:
+            if scale < 1.0:
                 bgr = cv2.resize(bgr, (round(w * scale), round(h * scale)), interpolation=cv2.INTER_AREA)
             frames.append(cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB))
         videos.append({"id": entry["id"], "frames": np.stack(frames)})

@@ -1,0 +1,105 @@
+# SPDX-License-Identifier: Apache-2.0
+"""The training pieces: the clip sampler's roles, augmentation and data-source mixing, and the loss."""
+import dataclasses
+
+import numpy as np
+import pytest
+import torch
+
+import make_tiny_model
+from rarm_ref.model import RarmModel
+from train.loss import snn_loss
+from train.sampler import ANCHOR, DISJOINT, POSITIVE, REVERSED, ClipSampler, SamplerConfig, clip_roles, min_frames
+
+CFG = make_tiny_model.TINY
+# No crop, no jitter: clips are the frames themselves, so roles can be checked against frame indices.
+PLAIN = dataclasses.replace(SamplerConfig(), crop_scale=(1.0, 1.0), crop_ratio=(1.0, 1.0), jitter=0.0,
+                            strides=(1,))
+
+
+def numbered_video(n_frames: int, tag: int) -> dict:
+    """Frame f has a bright row f in its red channel and a bright row `tag` in its green channel: rows survive
+    the flip and the colour tint, so a clip reveals its frames and its video."""
+    size = CFG.image_size
+    assert n_frames <= size and tag < size
+    frames = np.zeros((n_frames, size, size, 3), np.uint8)
+    for f in range(n_frames):
+        frames[f, f, :, 0] = 255
+        frames[f, tag, :, 1] = 255
+    return {"id": f"v{tag}", "frames": frames}
+
+
+def frame_numbers(clip: np.ndarray) -> list[int]:
+    return [int(np.argmax(frame[0, :, 0])) for frame in clip]
+
+
+def video_tag(clip: np.ndarray) -> int:
+    return int(np.argmax(clip[0, 1, :, 0]))
+
+
+def test_roles_follow_the_paper():
+    sampler = ClipSampler([[numbered_video(30, 1), numbered_video(30, 2)]], CFG, PLAIN, seed=3)
+    roles = clip_roles(PLAIN)
+    for _ in range(20):
+        batch = sampler.batch(2)
+        assert batch.shape == (2 * len(roles), CFG.clip_length, 3, CFG.image_size, CFG.image_size)
+        clips = [frame_numbers(c) for c in batch[:len(roles)]]
+        anchor = clips[roles.index(ANCHOR)]
+        assert anchor == list(range(anchor[0], anchor[0] + CFG.clip_length))  # forward, stride 1
+        same_region = [c for c, r in zip(clips, roles) if r in (ANCHOR, POSITIVE)]
+        first, last = min(c[0] for c in same_region), max(c[-1] for c in same_region)
+        assert last - first + 1 <= CFG.clip_length + PLAIN.region_clips  # all inside one anchor region
+        for clip, role in zip(clips, roles):
+            if role == REVERSED:
+                assert clip == sorted(clip, reverse=True)
+                assert clip[-1] - first <= PLAIN.region_clips and last - clip[0] <= PLAIN.region_clips
+            elif role == DISJOINT:  # entirely before or after the anchor region
+                assert clip[-1] < first or clip[0] > last
+
+
+def test_sources_are_mixed_by_weight():
+    real = [numbered_video(30, t) for t in range(10)]
+    play = [numbered_video(30, 10 + t) for t in range(10)]
+    sampler = ClipSampler([real, play], CFG, PLAIN, seed=0, weights=[1.0, 0.0])
+    tags = {video_tag(c) for c in sampler.batch(4)}
+    assert len(tags) == 4 and all(t < 10 for t in tags)
+    sampler = ClipSampler([real, play], CFG, PLAIN, seed=0, weights=[1.0, 3.0])
+    from_play = []
+    for _ in range(50):
+        batch = sampler.batch(4)
+        per_video = len(clip_roles(PLAIN))
+        tags = [video_tag(batch[v * per_video]) for v in range(4)]
+        assert len(set(tags)) == 4  # no video twice in a batch
+        from_play.append(np.mean([t >= 10 for t in tags]))
+    assert 0.6 < np.mean(from_play) < 0.9
+
+
+def test_bad_sources_are_rejected():
+    with pytest.raises(ValueError, match="at least one video"):
+        ClipSampler([[]], CFG, PLAIN, seed=0)
+    with pytest.raises(ValueError, match="weight"):
+        ClipSampler([[numbered_video(30, 1)]], CFG, PLAIN, seed=0, weights=[1.0, 2.0])
+    with pytest.raises(ValueError, match="needs at least"):
+        ClipSampler([[numbered_video(30, 1)]], CFG, PLAIN, seed=0).batch(2)
+
+
+def test_short_videos_fall_back_to_a_smaller_stride():
+    cfg = dataclasses.replace(PLAIN, strides=(3,))
+    n = min_frames(CFG, dataclasses.replace(PLAIN, strides=(1,)))
+    clips = ClipSampler([[numbered_video(n, 1), numbered_video(n, 2)]], CFG, cfg, seed=1).batch(2)
+    steps = np.diff(frame_numbers(clips[0]))
+    assert all(s == steps[0] for s in steps) and steps[0] < 3
+
+
+def test_loss_prefers_positives_that_match_the_anchor():
+    torch.manual_seed(0)
+    model = RarmModel(CFG)
+    roles = clip_roles(PLAIN)
+    batch = torch.from_numpy(ClipSampler([[numbered_video(30, t) for t in range(3)]], CFG, PLAIN, seed=2).batch(3))
+    loss, accuracy = snn_loss(model, batch, roles)
+    assert torch.isfinite(loss) and 0.0 <= accuracy.item() <= 1.0
+    # Chance level: −log(positives / candidates) for equal scores; a random model sits near it.
+    candidates = len(roles) * 3 - 1
+    assert abs(loss.item() - np.log(candidates / PLAIN.positives)) < 1.0
+    loss.backward()
+    assert any(p.grad is not None and p.grad.abs().sum() > 0 for p in model.parameters())
