@@ -46,17 +46,19 @@ def min_frames(model_cfg: ModelConfig, cfg: SamplerConfig) -> int:
 
 class ClipSampler:
     """Draws batches from `sources`, lists of videos (e.g. real clips and rendered play clips): each video
-    of a batch comes from a source drawn with probability `weights` (default: proportional to size)."""
+    of a batch comes from a source drawn with probability `weights` (default: proportional to size).
+    Without sources it only plans clips and augments frames for a caller that holds its own videos."""
 
-    def __init__(self, sources: list[list[dict]], model_cfg: ModelConfig, cfg: SamplerConfig, seed: int,
+    def __init__(self, sources: list[list[dict]] | None, model_cfg: ModelConfig, cfg: SamplerConfig, seed: int,
                  weights: list[float] | None = None):
-        if not sources or any(not s for s in sources):
+        sources = sources or []
+        if any(not s for s in sources):
             raise ValueError("every data source needs at least one video")
         weights = [float(len(s)) for s in sources] if weights is None else [float(w) for w in weights]
-        if len(weights) != len(sources) or min(weights) < 0 or sum(weights) <= 0:
+        if sources and (len(weights) != len(sources) or min(weights) < 0 or sum(weights) <= 0):
             raise ValueError(f"need one non-negative weight per source, got {weights} for {len(sources)}")
         self.sources = sources
-        self.weights = np.asarray(weights) / sum(weights)
+        self.weights = np.asarray(weights) / sum(weights) if sources else np.zeros(0)
         self.model_cfg = model_cfg
         self.cfg = cfg
         self.rng = np.random.default_rng(seed)
