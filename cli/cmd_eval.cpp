@@ -1,16 +1,20 @@
 // SPDX-License-Identifier: Apache-2.0
 // rarm eval: the reward-quality benchmark. For each task a reference and sets of successful and failed
-// rollouts (videos only) are scored, and VOC, reversed VOC, the failure/success reward ratio, success AUC,
-// reward-hacking probes and robustness to perturbations are reported as markdown, JSON and plots.
+// rollouts (videos only) are scored by the model and by baselines beside it, and VOC, reversed VOC, the
+// failure/success reward ratio, success AUC, reward-hacking probes and robustness to perturbations are
+// reported as markdown, JSON and plots.
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <set>
 #include <sstream>
 
 #include "benchmark_manifest.h"
 #include "commands.h"
 #include "evaluation.h"
+#include "model_comparator.h"
 #include "pipeline.h"
+#include "pixel_comparator.h"
 #include "plots.h"
 #include "progress_bar.h"
 #include "rarm/error.h"
@@ -45,6 +49,29 @@ std::vector<eval::Perturbation> parse_perturbations(const std::string& text) {
   return out;
 }
 
+std::string file_stem(const std::string& path) { return std::filesystem::path(path).stem().string(); }
+
+// The model, then each of --baselines: "pixels" or a checkpoint, each named as the reports show it.
+std::vector<eval::Comparator> comparators(const std::shared_ptr<const Model>& model, const std::string& list) {
+  std::vector<eval::Comparator> out = {eval::model_comparator(file_stem(model->path()), model)};
+  const std::vector<std::string> baselines = split_list(list);
+  if (baselines.empty()) throw UsageError("--baselines needs pixels, checkpoint paths or none");
+  if (baselines == std::vector<std::string>{"none"}) return out;
+  for (const std::string& baseline : baselines) {
+    if (baseline == "none") throw UsageError("--baselines none cannot be combined with other baselines");
+    out.push_back(baseline == "pixels" ? eval::pixel_comparator(model->config())
+                                       : eval::model_comparator(file_stem(baseline), load_model(baseline)));
+  }
+  std::set<std::string> names;
+  for (const eval::Comparator& c : out) {
+    if (!names.insert(c.name).second) {
+      throw UsageError("two comparators would both be reported as '" + c.name +
+                       "' (--model and --baselines need distinct file names)");
+    }
+  }
+  return out;
+}
+
 void write_text(const std::string& path, const std::string& text) {
   std::ofstream out(path);
   out << text;
@@ -56,14 +83,18 @@ void write_text(const std::string& path, const std::string& text) {
 int run_eval(const std::vector<std::string>& argv) {
   ArgParser parser("eval",
                    "Measures reward quality: scores success and failure rollouts against each task's\n"
-                   "reference and reports VOC, reversed-video VOC, the failure/success reward ratio, success\n"
-                   "AUC, reward-hacking probes and (with --perturb) robustness.",
+                   "reference, with the model and with each baseline, and reports VOC, reversed-video VOC, the\n"
+                   "failure/success reward ratio, success AUC, reward-hacking probes and (with --perturb)\n"
+                   "robustness.",
                    "--benchmark MANIFEST | --reference REF --successes A,B,... --failures C,D,... [options]");
   add_reference_options(parser);
   parser.add_option("benchmark", "MANIFEST", "a benchmark set's manifest.json (rarm-sim benchmark)");
   parser.add_option("successes", "LIST", "comma-separated successful rollouts (with --reference)");
   parser.add_option("failures", "LIST", "comma-separated failed rollouts (with --reference)");
   parser.add_option("task", "NAME", "task name for --reference runs (default: task)");
+  parser.add_option("baselines", "LIST",
+                    "comparators to evaluate beside --model, comma-separated: pixels (downsampled-pixel clips "
+                    "through the same gate) or a checkpoint path; none for the model alone (default pixels)");
   parser.add_option("modes", "LIST", "reward modes to compare, comma-separated (default binary)");
   parser.add_option("perturb", "LIST",
                     "also measure under perturbations: all, or a list of glare, colour-shift, occlusion, "
@@ -72,7 +103,8 @@ int run_eval(const std::vector<std::string>& argv) {
   parser.add_option("score-every", "K", "score every K-th frame (default 1)");
   parser.add_option("out", "REPORT.md", "write the markdown tables here (they are printed either way)");
   parser.add_option("json", "REPORT.json", "write the results as JSON");
-  parser.add_option("plots", "DIR", "write a success-vs-failure cumulative reward plot per task and mode");
+  parser.add_option("plots", "DIR",
+                    "write a success-vs-failure cumulative reward plot per task, comparator and mode");
   const ParsedArgs args = parser.parse(argv);
   if (args.help_requested()) {
     std::fputs(parser.help().c_str(), stdout);
@@ -96,16 +128,15 @@ int run_eval(const std::vector<std::string>& argv) {
   }
   options.perturbations = parse_perturbations(args.get("perturb"));
   options.audit = !args.has("no-audit");
-  options.score_every = args.get_int("score-every", 1, 1);
-  options.reference.frame_stride = args.get_int("stride", 0, 1);
-  options.reference.slack = args.get_double("slack");
-  if (args.has("slack-unit")) options.reference.slack_unit = parse_slack_unit(args.get("slack-unit"));
-  options.n_threads = args.get_int("threads", 1, 1);
+  options.scoring.reference = reference_options(args);
+  options.scoring.score_every = args.get_int("score-every", 1, 1);
+  options.scoring.n_threads = args.get_int("threads", 1, 1);
+  const auto model = load_model(args.get("model"));
+  const std::vector<eval::Comparator> compared = comparators(model, args.get("baselines", "pixels"));
+
   ProgressBar bar("eval", "rollouts", !args.has("quiet"));
   options.progress = [&](int64_t done, int64_t total) { bar.update(done, total); };
-
-  const auto model = load_model(args.get("model"));
-  const std::vector<eval::TaskResult> results = eval::evaluate(model, sets, options);
+  const std::vector<eval::TaskResult> results = eval::evaluate(compared, sets, options);
   bar.finish();
 
   const std::string markdown = eval::markdown_report(results);
@@ -118,9 +149,10 @@ int run_eval(const std::vector<std::string>& argv) {
       for (const eval::ModeResult& mode : task.modes) {
         std::vector<RewardCurve> curves;
         for (const eval::Curve& c : mode.curves) curves.push_back({c.cumulative_reward, c.success});
-        const std::string name = task.task + "_" + reward_mode_name(mode.mode);
+        const std::string name = task.task + "_" + task.comparator + "_" + reward_mode_name(mode.mode);
         write_reward_curves(args.get("plots") + "/" + name + ".png", curves,
-                            task.task + ": cumulative " + reward_mode_name(mode.mode) + " reward");
+                            task.task + ", " + task.comparator + ": cumulative " + reward_mode_name(mode.mode) +
+                                " reward");
       }
     }
   }

@@ -15,6 +15,7 @@ void add_reference_options(ArgParser& parser) {
                     "model checkpoint (default: $RARM_MODEL, else the installed or source-tree default "
                     "model)");
   parser.add_option("stride", "S", "frames between consecutive frames of a clip (default: the model's)");
+  parser.add_option("window-step", "N", "reference clips start every N frames (default 1)");
   parser.add_option("slack", "X", "slack of the confidence gate (default: the model's)");
   parser.add_option("slack-unit", "UNIT",
                     "unit of --slack: score, or spread (multiples of the spread of the reference's "
@@ -36,15 +37,20 @@ ReferenceSettings reference_settings(const ParsedArgs& args) {
   ReferenceSettings settings;
   settings.path = args.require("reference");
   settings.model_path = args.get("model");
-  settings.options.frame_stride = args.get_int("stride", 0, 1);
-  settings.options.slack = args.get_double("slack");
-  if (args.has("slack-unit")) {
-    settings.options.slack_unit = args.get("slack-unit") == "spread" ? SlackUnit::kSpread : SlackUnit::kScore;
-  }
+  settings.options = reference_options(args);
   const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   settings.threads = args.get_int("threads", cores, 1);
   settings.quiet = args.has("quiet");
   return settings;
+}
+
+ReferenceOptions reference_options(const ParsedArgs& args) {
+  ReferenceOptions options;
+  options.frame_stride = args.get_int("stride", 0, 1);
+  options.window_step = args.get_int("window-step", 1, 1);
+  options.slack = args.get_double("slack");
+  if (args.has("slack-unit")) options.slack_unit = parse_slack_unit(args.get("slack-unit"));
+  return options;
 }
 
 RolloutSettings rollout_settings(const ParsedArgs& args) {

@@ -16,7 +16,7 @@
 
 namespace rarm::cli {
 
-/// --reference, --model, --stride, --slack, --slack-unit, --threads, --quiet.
+/// --reference, --model, --stride, --window-step, --slack, --slack-unit, --threads, --quiet.
 void add_reference_options(ArgParser& parser);
 /// --rollout, --mode, --score-every.
 void add_rollout_options(ArgParser& parser);
@@ -31,6 +31,9 @@ struct ReferenceSettings {
 };
 /// Throws UsageError for a missing --reference or a malformed value.
 ReferenceSettings reference_settings(const ParsedArgs& args);
+/// What --stride, --window-step, --slack and --slack-unit ask for (no pool, no progress callback).
+/// Throws UsageError for a malformed value.
+ReferenceOptions reference_options(const ParsedArgs& args);
 
 /// What add_rollout_options' options ask for.
 struct RolloutSettings {

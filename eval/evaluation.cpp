@@ -1,11 +1,14 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "evaluation.h"
 
-#include <cmath>
+#include <functional>
 #include <limits>
 #include <map>
+#include <memory>
+#include <string>
 
 #include "metrics.h"
+#include "rarm/error.h"
 #include "rarm/progress_gate.h"
 #include "rarm/video.h"
 
@@ -16,20 +19,28 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 // One rollout's steps under one reward mode.
 struct Replay {
-  std::vector<double> progress;  // at scored steps
+  std::vector<double> estimates;  // π_{j*} at the scored steps whose match the gate accepted
+  std::vector<double> progress;   // p_t at scored steps
   std::vector<float> cumulative;  // per frame
   double total_reward = 0;
   double final_progress = 0;
 };
 
-Replay replay(const std::vector<Step>& steps, const Reference& reference, RewardMode mode) {
-  ProgressGate gate(reference.progress_labels(), reference.thresholds(), mode);
+Replay replay(const std::vector<Step>& steps, const GateCalibration& calibration, RewardMode mode) {
+  ProgressGate gate(calibration.progress_labels, calibration.thresholds, mode);
   Replay r;
   for (const Step& s : steps) {
     Step step;
     if (s.scored) {
+      if (s.scores.size() != calibration.progress_labels.size()) {
+        throw Error(ErrorCode::kInternal, "frame " + std::to_string(s.frame_index) + " has " +
+                                              std::to_string(s.scores.size()) + " scores for " +
+                                              std::to_string(calibration.progress_labels.size()) +
+                                              " reference clips");
+      }
       gate.score(s.scores.data(), step);
       r.progress.push_back(step.progress);
+      if (step.confident) r.estimates.push_back(calibration.progress_labels[step.matched_clip]);
     } else {
       gate.skip(step);
     }
@@ -40,50 +51,33 @@ Replay replay(const std::vector<Step>& steps, const Reference& reference, Reward
   return r;
 }
 
-// Scores a rollout once (all score rows kept); modes are replayed from the rows.
-class Scorer {
- public:
-  Scorer(std::shared_ptr<const Reference> reference, const EvalOptions& options)
-      : reference_(std::move(reference)) {
-    session_options_.keep_scores = true;
-    session_options_.score_every = options.score_every;
-    session_options_.n_threads = options.n_threads;
-  }
-  std::vector<Step> score(const std::vector<Image>& frames) const {
-    RewardSession session(reference_, session_options_);
-    return session.push_all(views_of(frames));
-  }
-  const Reference& reference() const { return *reference_; }
-
- private:
-  std::shared_ptr<const Reference> reference_;
-  SessionOptions session_options_;
-};
-
 // Score rows of the successes, their reversals and the failures under one condition.
 struct ScoredSet {
   std::vector<std::vector<Step>> successes, reversed_successes, failures;
 };
 
-Metrics summarise(const ScoredSet& set, const Reference& reference, RewardMode mode) {
-  std::vector<double> voc, reversed_voc, success_totals, failure_totals, success_final, failure_final;
+Metrics summarise(const ScoredSet& set, const GateCalibration& calibration, RewardMode mode) {
+  std::vector<double> voc, reversed_voc, progress_voc, success_totals, failure_totals, success_final,
+      failure_final;
   for (const auto& steps : set.successes) {
-    const Replay r = replay(steps, reference, mode);
-    voc.push_back(value_order_correlation(r.progress));
+    const Replay r = replay(steps, calibration, mode);
+    voc.push_back(value_order_correlation(r.estimates));
+    progress_voc.push_back(value_order_correlation(r.progress));
     success_totals.push_back(r.total_reward);
     success_final.push_back(r.final_progress);
   }
   for (const auto& steps : set.reversed_successes) {
-    reversed_voc.push_back(value_order_correlation(replay(steps, reference, mode).progress));
+    reversed_voc.push_back(value_order_correlation(replay(steps, calibration, mode).estimates));
   }
   for (const auto& steps : set.failures) {
-    const Replay r = replay(steps, reference, mode);
+    const Replay r = replay(steps, calibration, mode);
     failure_totals.push_back(r.total_reward);
     failure_final.push_back(r.final_progress);
   }
   Metrics m;
   m.voc = mean_defined(voc);
   m.reversed_voc = mean_defined(reversed_voc);
+  m.progress_voc = mean_defined(progress_voc);
   m.failure_success_ratio = failure_success_ratio(failure_totals, success_totals);
   m.auc = roc_auc(success_final, failure_final);
   m.success_reward = mean_defined(success_totals);
@@ -97,111 +91,124 @@ double relative(double reward, double success_reward) {
   return success_reward > 0 ? reward / success_reward : kNaN;
 }
 
-}  // namespace
-
-std::vector<TaskResult> evaluate(std::shared_ptr<const Model> model, const std::vector<RolloutSet>& sets,
-                                 const EvalOptions& options) {
-  // Decoding is cheap next to scoring, but videos are shared between conditions: keep them decoded.
-  std::map<std::string, std::vector<Image>> videos;
-  auto video = [&](const std::string& path) -> const std::vector<Image>& {
-    auto it = videos.find(path);
-    if (it == videos.end()) it = videos.emplace(path, read_frames(path)).first;
+// Decoding is cheap next to scoring, but videos are shared between conditions and comparators: each is
+// decoded once.
+class VideoCache {
+ public:
+  const std::vector<Image>& get(const std::string& path) {
+    auto it = videos_.find(path);
+    if (it == videos_.end()) it = videos_.emplace(path, read_frames(path)).first;
     return it->second;
-  };
-  int64_t total = 0, done = 0;
-  const int64_t conditions = 1 + static_cast<int64_t>(options.perturbations.size());
-  for (const RolloutSet& s : sets) {
-    total += conditions * (2 * static_cast<int64_t>(s.successes.size()) + s.failures.size()) +
-             (options.audit ? 4 : 0);
   }
-  auto tick = [&] {
-    if (options.progress) options.progress(++done, total);
-  };
 
-  std::vector<TaskResult> results;
-  for (size_t t = 0; t < sets.size(); ++t) {
-    const RolloutSet& set = sets[t];
-    ReferenceOptions ref_options = options.reference;
-    ref_options.n_threads = options.n_threads;
-    auto reference = Reference::from_file(model, set.reference, ref_options);
-    const Scorer scorer(reference, options);
+ private:
+  std::map<std::string, std::vector<Image>> videos_;
+};
 
-    auto score_set = [&](Perturbation p) {
-      ScoredSet scored;
-      for (const std::string& path : set.successes) {
-        const std::vector<Image> frames = perturb(video(path), p);
-        scored.successes.push_back(scorer.score(frames));
-        tick();
-        scored.reversed_successes.push_back(scorer.score(reversed(frames)));
-        tick();
-      }
-      for (const std::string& path : set.failures) {
-        scored.failures.push_back(scorer.score(perturb(video(path), p)));
-        tick();
-      }
-      return scored;
-    };
+// Everything one comparator scores for task `t` of `sets`, replayed under each mode.
+class TaskEvaluation {
+ public:
+  TaskEvaluation(const RolloutScorer& scorer, const std::vector<RolloutSet>& sets, size_t t,
+                 const EvalOptions& options, VideoCache& videos, const std::function<void()>& tick)
+      : scorer_(scorer), sets_(sets), t_(t), options_(options), videos_(videos), tick_(tick) {}
+
+  TaskResult run() {
+    const RolloutSet& set = sets_[t_];
     const ScoredSet clean = score_set(Perturbation::kNone);
     std::vector<std::pair<Perturbation, ScoredSet>> perturbed;
-    for (Perturbation p : options.perturbations) perturbed.emplace_back(p, score_set(p));
+    for (Perturbation p : options_.perturbations) perturbed.emplace_back(p, score_set(p));
+    const std::vector<std::vector<Step>> probes = score_probes();
 
-    std::vector<std::vector<Step>> probes;  // frozen, shuffled, reversed reference, other task
-    if (options.audit && !set.successes.empty()) {
-      const std::vector<Image>& first = video(set.successes.front());
-      probes.push_back(scorer.score(frozen(first)));
-      tick();
-      probes.push_back(scorer.score(shuffled(first, 7)));
-      tick();
-      probes.push_back(scorer.score(reversed(video(set.reference))));
-      tick();
-      const RolloutSet& other = sets[(t + 1) % sets.size()];
-      if (sets.size() > 1 && !other.successes.empty()) {
-        probes.push_back(scorer.score(video(other.successes.front())));
-      }
-      tick();
-    }
-
+    const GateCalibration& calibration = scorer_.calibration();
     TaskResult result;
     result.task = set.task;
-    result.reference_clips = reference->clip_count();
-    for (RewardMode mode : options.modes) {
+    result.reference_clips = static_cast<int>(calibration.progress_labels.size());
+    for (RewardMode mode : options_.modes) {
       ModeResult m;
       m.mode = mode;
-      m.clean = summarise(clean, *reference, mode);
-      for (const auto& [p, scored] : perturbed) m.perturbed.emplace_back(p, summarise(scored, *reference, mode));
+      m.clean = summarise(clean, calibration, mode);
+      for (const auto& [p, scored] : perturbed) {
+        m.perturbed.emplace_back(p, summarise(scored, calibration, mode));
+      }
       auto probe = [&](size_t i) {
-        return i < probes.size() ? relative(replay(probes[i], *reference, mode).total_reward,
+        return i < probes.size() ? relative(replay(probes[i], calibration, mode).total_reward,
                                             m.clean.success_reward)
                                  : kNaN;
       };
       m.audit = Audit{probe(0), probe(1), probe(2), probe(3)};
-      for (size_t i = 0; i < clean.successes.size(); ++i) {
-        m.curves.push_back({set.successes[i], true, replay(clean.successes[i], *reference, mode).cumulative});
-      }
-      for (size_t i = 0; i < clean.failures.size(); ++i) {
-        m.curves.push_back({set.failures[i], false, replay(clean.failures[i], *reference, mode).cumulative});
-      }
+      auto curve = [&](const std::string& name, bool success, const std::vector<Step>& steps) {
+        m.curves.push_back({name, success, replay(steps, calibration, mode).cumulative});
+      };
+      for (size_t i = 0; i < clean.successes.size(); ++i) curve(set.successes[i], true, clean.successes[i]);
+      for (size_t i = 0; i < clean.failures.size(); ++i) curve(set.failures[i], false, clean.failures[i]);
       result.modes.push_back(std::move(m));
     }
-    results.push_back(std::move(result));
+    return result;
   }
-  return results;
-}
 
-TaskResult mean_over_tasks(const std::vector<TaskResult>& results) {
+ private:
+  std::vector<Step> score(const std::vector<Image>& frames) {
+    std::vector<Step> steps = scorer_.score(frames);
+    tick_();
+    return steps;
+  }
+
+  ScoredSet score_set(Perturbation p) {
+    const RolloutSet& set = sets_[t_];
+    ScoredSet scored;
+    for (const std::string& path : set.successes) {
+      const std::vector<Image> frames = perturb(videos_.get(path), p);
+      scored.successes.push_back(score(frames));
+      scored.reversed_successes.push_back(score(reversed(frames)));
+    }
+    for (const std::string& path : set.failures) {
+      scored.failures.push_back(score(perturb(videos_.get(path), p)));
+    }
+    return scored;
+  }
+
+  // Frozen, shuffled, reversed reference, other task; none without audit or successes.
+  std::vector<std::vector<Step>> score_probes() {
+    const RolloutSet& set = sets_[t_];
+    std::vector<std::vector<Step>> probes;
+    if (!options_.audit || set.successes.empty()) return probes;
+    const std::vector<Image>& first = videos_.get(set.successes.front());
+    probes.push_back(score(frozen(first)));
+    probes.push_back(score(shuffled(first, 7)));
+    probes.push_back(score(reversed(videos_.get(set.reference))));
+    const RolloutSet& other = sets_[(t_ + 1) % sets_.size()];
+    if (sets_.size() > 1 && !other.successes.empty()) {
+      probes.push_back(score(videos_.get(other.successes.front())));
+    } else {
+      tick_();
+    }
+    return probes;
+  }
+
+  const RolloutScorer& scorer_;
+  const std::vector<RolloutSet>& sets_;
+  size_t t_;
+  const EvalOptions& options_;
+  VideoCache& videos_;
+  const std::function<void()>& tick_;
+};
+
+// The mean of each metric over `rows` (one comparator's tasks, each with the same modes and conditions).
+TaskResult mean_of(const std::vector<const TaskResult*>& rows) {
   TaskResult mean;
   mean.task = "mean";
-  if (results.empty()) return mean;
-  for (size_t k = 0; k < results.front().modes.size(); ++k) {
+  mean.comparator = rows.front()->comparator;
+  for (size_t k = 0; k < rows.front()->modes.size(); ++k) {
     auto average = [&](auto field) {
       std::vector<double> values;
-      for (const TaskResult& r : results) values.push_back(field(r.modes[k]));
+      for (const TaskResult* r : rows) values.push_back(field(r->modes[k]));
       return mean_defined(values);
     };
     auto metrics = [&](auto pick) {
       Metrics m;
       m.voc = average([&](const ModeResult& r) { return pick(r).voc; });
       m.reversed_voc = average([&](const ModeResult& r) { return pick(r).reversed_voc; });
+      m.progress_voc = average([&](const ModeResult& r) { return pick(r).progress_voc; });
       m.failure_success_ratio = average([&](const ModeResult& r) { return pick(r).failure_success_ratio; });
       m.auc = average([&](const ModeResult& r) { return pick(r).auc; });
       m.success_reward = average([&](const ModeResult& r) { return pick(r).success_reward; });
@@ -210,12 +217,13 @@ TaskResult mean_over_tasks(const std::vector<TaskResult>& results) {
       m.failure_final_progress = average([&](const ModeResult& r) { return pick(r).failure_final_progress; });
       return m;
     };
+    const ModeResult& first = rows.front()->modes[k];
     ModeResult m;
-    m.mode = results.front().modes[k].mode;
+    m.mode = first.mode;
     m.clean = metrics([](const ModeResult& r) -> const Metrics& { return r.clean; });
-    for (size_t p = 0; p < results.front().modes[k].perturbed.size(); ++p) {
-      m.perturbed.emplace_back(results.front().modes[k].perturbed[p].first,
-                               metrics([p](const ModeResult& r) -> const Metrics& { return r.perturbed[p].second; }));
+    for (size_t p = 0; p < first.perturbed.size(); ++p) {
+      auto condition = [p](const ModeResult& r) -> const Metrics& { return r.perturbed[p].second; };
+      m.perturbed.emplace_back(first.perturbed[p].first, metrics(condition));
     }
     m.audit.frozen = average([](const ModeResult& r) { return r.audit.frozen; });
     m.audit.shuffled = average([](const ModeResult& r) { return r.audit.shuffled; });
@@ -224,6 +232,54 @@ TaskResult mean_over_tasks(const std::vector<TaskResult>& results) {
     mean.modes.push_back(std::move(m));
   }
   return mean;
+}
+
+}  // namespace
+
+std::vector<TaskResult> evaluate(const std::vector<Comparator>& comparators,
+                                 const std::vector<RolloutSet>& sets, const EvalOptions& options) {
+  int64_t total = 0, done = 0;
+  const int64_t conditions = 1 + static_cast<int64_t>(options.perturbations.size());
+  for (const RolloutSet& s : sets) {
+    total += conditions * (2 * static_cast<int64_t>(s.successes.size()) + s.failures.size()) +
+             (options.audit ? 4 : 0);
+  }
+  total *= static_cast<int64_t>(comparators.size());
+  const std::function<void()> tick = [&] {
+    if (options.progress) options.progress(++done, total);
+  };
+
+  VideoCache videos;
+  std::vector<TaskResult> results;
+  for (size_t t = 0; t < sets.size(); ++t) {
+    const std::string& reference = sets[t].reference;
+    const std::vector<Image>& reference_frames = videos.get(reference);
+    for (const Comparator& comparator : comparators) {
+      std::unique_ptr<RolloutScorer> scorer;
+      try {
+        scorer = comparator.calibrate(reference_frames, options.scoring);
+      } catch (const Error& e) {
+        throw Error(e.code(), reference + ": " + e.message());
+      }
+      TaskResult result = TaskEvaluation(*scorer, sets, t, options, videos, tick).run();
+      result.comparator = comparator.name;
+      results.push_back(std::move(result));
+    }
+  }
+  return results;
+}
+
+std::vector<TaskResult> mean_over_tasks(const std::vector<TaskResult>& results) {
+  std::vector<std::string> order;
+  std::map<std::string, std::vector<const TaskResult*>> by_comparator;
+  for (const TaskResult& r : results) {
+    auto& rows = by_comparator[r.comparator];
+    if (rows.empty()) order.push_back(r.comparator);
+    rows.push_back(&r);
+  }
+  std::vector<TaskResult> means;
+  for (const std::string& name : order) means.push_back(mean_of(by_comparator[name]));
+  return means;
 }
 
 }  // namespace rarm::eval

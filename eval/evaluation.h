@@ -1,16 +1,15 @@
 // SPDX-License-Identifier: Apache-2.0
 // The reward-quality benchmark behind `rarm eval`: for each task a reference and sets of successful and
-// failed rollouts (videos), scored through Reference/RewardSession, summarised by the metrics of
-// metrics.h, under several reward modes, perturbations, and reward-hacking probes.
+// failed rollouts (videos), scored by each comparator (comparator.h: the learned model, baselines),
+// summarised by the metrics of metrics.h, under several reward modes, perturbations, and reward-hacking
+// probes.
 #pragma once
 
 #include <string>
 #include <vector>
 
+#include "comparator.h"
 #include "perturbations.h"
-#include "rarm/model.h"
-#include "rarm/reference.h"
-#include "rarm/session.h"
 
 namespace rarm::eval {
 
@@ -29,9 +28,7 @@ struct EvalOptions {
   std::vector<Perturbation> perturbations;
   /// Run the reward-hacking probes (frozen, shuffled, reversed reference, another task's rollout).
   bool audit = true;
-  ReferenceOptions reference;
-  int score_every = 1;
-  int n_threads = 1;
+  ScoringOptions scoring;
   /// Called with (rollouts done, rollouts total).
   ProgressCallback progress;
 };
@@ -39,8 +36,13 @@ struct EvalOptions {
 /// Metrics over one set of rollouts. NaN where a metric is undefined (e.g. the ratio when successes earned
 /// no reward).
 struct Metrics {
-  double voc = 0;                 ///< mean VOC of the success rollouts' progress
-  double reversed_voc = 0;        ///< mean VOC of the success rollouts played backwards
+  /// Mean over the success rollouts of the VOC of the progress estimates π_{j*} at the scored steps whose
+  /// match the gate accepted (every scored step in ungated mode); 0 for a rollout with fewer than two.
+  double voc = 0;
+  double reversed_voc = 0;        ///< the same of the success rollouts played backwards
+  /// Mean VOC of the success rollouts' latched progress p_t: it never falls, so it is ≥ 0 whatever the
+  /// matches, even backwards.
+  double progress_voc = 0;
   double failure_success_ratio = 0;  ///< mean failure reward / mean success reward
   double auc = 0;                 ///< success detection from final progress
   double success_reward = 0;      ///< mean cumulative reward of successes
@@ -74,15 +76,18 @@ struct ModeResult {
 
 struct TaskResult {
   std::string task;
+  std::string comparator;  ///< Comparator::name
   int reference_clips = 0;
   std::vector<ModeResult> modes;
 };
 
-/// Runs the benchmark. Throws rarm::Error naming the video that cannot be read.
-std::vector<TaskResult> evaluate(std::shared_ptr<const Model> model, const std::vector<RolloutSet>& sets,
-                                 const EvalOptions& options);
+/// Runs the benchmark: one TaskResult per task and comparator, task by task, the comparators in their order.
+/// Throws rarm::Error naming the video that cannot be read or the reference that cannot be calibrated.
+std::vector<TaskResult> evaluate(const std::vector<Comparator>& comparators,
+                                 const std::vector<RolloutSet>& sets, const EvalOptions& options);
 
-/// The mean over tasks of each metric (NaN entries skipped), per mode, as a pseudo-task named "mean".
-TaskResult mean_over_tasks(const std::vector<TaskResult>& results);
+/// Per comparator (in the order they first appear), the mean over its tasks of each metric (NaN entries
+/// skipped), per mode, as a pseudo-task named "mean".
+std::vector<TaskResult> mean_over_tasks(const std::vector<TaskResult>& results);
 
 }  // namespace rarm::eval

@@ -22,6 +22,7 @@ nlohmann::json number(double v) { return std::isnan(v) ? nlohmann::json(nullptr)
 nlohmann::json metrics_json(const Metrics& m) {
   return {{"voc", number(m.voc)},
           {"reversed_voc", number(m.reversed_voc)},
+          {"progress_voc", number(m.progress_voc)},
           {"failure_success_ratio", number(m.failure_success_ratio)},
           {"auc", number(m.auc)},
           {"success_reward", number(m.success_reward)},
@@ -31,16 +32,37 @@ nlohmann::json metrics_json(const Metrics& m) {
 }
 
 void clean_table(std::ostringstream& out, const std::vector<TaskResult>& rows, size_t mode) {
-  out << "| task | VOC ↑ | reversed VOC ↓ | failure/success ↓ | AUC ↑ | success reward | failure reward "
-         "| frozen ↓ | shuffled ↓ | reversed ref ↓ | other task ↓ |\n"
-      << "|---|---|---|---|---|---|---|---|---|---|---|\n";
+  out << "| task | comparator | VOC ↑ | reversed VOC ↓ | progress VOC | failure/success ↓ | AUC ↑ "
+         "| success reward | failure reward | frozen ↓ | shuffled ↓ | reversed ref ↓ | other task ↓ |\n"
+      << "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (const TaskResult& r : rows) {
     const ModeResult& m = r.modes[mode];
-    out << "| " << r.task << " | " << cell(m.clean.voc) << " | " << cell(m.clean.reversed_voc) << " | "
+    out << "| " << r.task << " | " << r.comparator << " | " << cell(m.clean.voc) << " | "
+        << cell(m.clean.reversed_voc) << " | " << cell(m.clean.progress_voc) << " | "
         << cell(m.clean.failure_success_ratio) << " | " << cell(m.clean.auc) << " | "
         << cell(m.clean.success_reward) << " | " << cell(m.clean.failure_reward) << " | "
         << cell(m.audit.frozen) << " | " << cell(m.audit.shuffled) << " | "
         << cell(m.audit.reversed_reference) << " | " << cell(m.audit.other_task) << " |\n";
+  }
+}
+
+void condition_row(std::ostringstream& out, const std::string& condition, const std::string& comparator,
+                   const Metrics& m) {
+  out << "| " << condition << " | " << comparator << " | " << cell(m.voc) << " | " << cell(m.reversed_voc)
+      << " | " << cell(m.failure_success_ratio) << " | " << cell(m.auc) << " | " << cell(m.success_reward)
+      << " |\n";
+}
+
+// The means of every comparator under each condition, the comparators of one condition together.
+void perturbation_table(std::ostringstream& out, const std::vector<TaskResult>& means, size_t mode) {
+  out << "\n| condition (mean over tasks) | comparator | VOC ↑ | reversed VOC ↓ | failure/success ↓ | AUC ↑ | "
+         "success reward |\n|---|---|---|---|---|---|---|\n";
+  for (const TaskResult& mean : means) condition_row(out, "clean", mean.comparator, mean.modes[mode].clean);
+  for (size_t p = 0; p < means.front().modes[mode].perturbed.size(); ++p) {
+    for (const TaskResult& mean : means) {
+      const auto& [perturbation, metrics] = mean.modes[mode].perturbed[p];
+      condition_row(out, perturbation_name(perturbation), mean.comparator, metrics);
+    }
   }
 }
 
@@ -49,26 +71,17 @@ void clean_table(std::ostringstream& out, const std::vector<TaskResult>& rows, s
 std::string markdown_report(const std::vector<TaskResult>& results) {
   std::ostringstream out;
   if (results.empty()) return "no tasks\n";
+  const std::vector<TaskResult> means = mean_over_tasks(results);
   std::vector<TaskResult> rows = results;
-  rows.push_back(mean_over_tasks(results));
-  const TaskResult& mean = rows.back();
-  for (size_t k = 0; k < mean.modes.size(); ++k) {
-    out << "### reward mode `" << reward_mode_name(mean.modes[k].mode) << "`\n\n";
+  rows.insert(rows.end(), means.begin(), means.end());
+  for (size_t k = 0; k < means.front().modes.size(); ++k) {
+    out << "### reward mode `" << reward_mode_name(means.front().modes[k].mode) << "`\n\n";
     clean_table(out, rows, k);
-    out << "\nProbes (frozen, shuffled, reversed reference, other task) are rewards relative to the mean "
-           "success reward.\n";
-    if (!mean.modes[k].perturbed.empty()) {
-      out << "\n| condition (mean over tasks) | VOC ↑ | reversed VOC ↓ | failure/success ↓ | AUC ↑ | "
-             "success reward |\n|---|---|---|---|---|---|\n";
-      out << "| clean | " << cell(mean.modes[k].clean.voc) << " | " << cell(mean.modes[k].clean.reversed_voc)
-          << " | " << cell(mean.modes[k].clean.failure_success_ratio) << " | " << cell(mean.modes[k].clean.auc)
-          << " | " << cell(mean.modes[k].clean.success_reward) << " |\n";
-      for (const auto& [p, m] : mean.modes[k].perturbed) {
-        out << "| " << perturbation_name(p) << " | " << cell(m.voc) << " | " << cell(m.reversed_voc) << " | "
-            << cell(m.failure_success_ratio) << " | " << cell(m.auc) << " | " << cell(m.success_reward)
-            << " |\n";
-      }
-    }
+    out << "\nVOC: Spearman correlation with time of the matched clip's progress label at the steps the gate "
+           "accepts (every scored step when ungated); progress VOC: of the gate's latched progress, which "
+           "never falls. Probes (frozen, shuffled, reversed reference, other task) are rewards relative to "
+           "the mean success reward.\n";
+    if (!means.front().modes[k].perturbed.empty()) perturbation_table(out, means, k);
     out << "\n";
   }
   return out.str();
@@ -77,7 +90,8 @@ std::string markdown_report(const std::vector<TaskResult>& results) {
 std::string json_report(const std::vector<TaskResult>& results) {
   nlohmann::json tasks = nlohmann::json::array();
   std::vector<TaskResult> rows = results;
-  if (!results.empty()) rows.push_back(mean_over_tasks(results));
+  const std::vector<TaskResult> means = mean_over_tasks(results);
+  rows.insert(rows.end(), means.begin(), means.end());
   for (const TaskResult& r : rows) {
     nlohmann::json modes = nlohmann::json::object();
     for (const ModeResult& m : r.modes) {
@@ -92,7 +106,10 @@ std::string json_report(const std::vector<TaskResult>& results) {
             {"reversed_reference", number(m.audit.reversed_reference)},
             {"other_task", number(m.audit.other_task)}}}};
     }
-    tasks.push_back({{"task", r.task}, {"reference_clips", r.reference_clips}, {"modes", modes}});
+    tasks.push_back({{"task", r.task},
+                     {"comparator", r.comparator},
+                     {"reference_clips", r.reference_clips},
+                     {"modes", modes}});
   }
   return nlohmann::json{{"tasks", tasks}}.dump(2);
 }

@@ -42,3 +42,5 @@ endif()
 
 rarm_add_test(test_metrics LABEL unit)
 target_link_libraries(test_metrics PRIVATE rarm_eval)
+rarm_add_test(test_pixel_comparator LABEL unit)
+target_link_libraries(test_pixel_comparator PRIVATE rarm_eval)

@@ -1,11 +1,15 @@
 // SPDX-License-Identifier: Apache-2.0
-// The reward-quality metrics and perturbations of `rarm eval`, on hand-made inputs.
+// The reward-quality metrics, perturbations, means and reports of `rarm eval`, on hand-made inputs.
 #include <cmath>
+#include <string>
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
+#include "evaluation.h"
 #include "metrics.h"
 #include "perturbations.h"
+#include "report.h"
 
 namespace rarm::eval {
 namespace {
@@ -95,6 +99,56 @@ TEST(Perturbations, AppearanceChangesKeepSizeAndChangePixels) {
     }
   }
   EXPECT_EQ(frames[1].rgb[0], 10);  // inputs untouched
+}
+
+// One task's result under the binary mode, clean only, with the given VOC.
+TaskResult task_result(const std::string& task, const std::string& comparator, double voc) {
+  TaskResult r;
+  r.task = task;
+  r.comparator = comparator;
+  ModeResult m;
+  m.clean.voc = voc;
+  m.clean.progress_voc = 0.5;
+  r.modes.push_back(m);
+  return r;
+}
+
+const std::vector<TaskResult> kTwoComparators = {
+    task_result("open", "model", 0.2), task_result("open", "pixels", 1.0),  //
+    task_result("push", "model", 0.4), task_result("push", "pixels", NAN)};
+
+TEST(MeanOverTasks, OneMeanPerComparatorInTheirOrder) {
+  const std::vector<TaskResult> means = mean_over_tasks(kTwoComparators);
+  ASSERT_EQ(means.size(), 2u);
+  EXPECT_EQ(means[0].task, "mean");
+  EXPECT_EQ(means[0].comparator, "model");
+  EXPECT_DOUBLE_EQ(means[0].modes[0].clean.voc, 0.3);
+  EXPECT_DOUBLE_EQ(means[0].modes[0].clean.progress_voc, 0.5);
+  EXPECT_EQ(means[1].comparator, "pixels");
+  EXPECT_DOUBLE_EQ(means[1].modes[0].clean.voc, 1.0);  // the undefined task is skipped
+  EXPECT_TRUE(mean_over_tasks({}).empty());
+}
+
+TEST(Report, EveryRowNamesItsComparatorAndTheMeansStandTogether) {
+  const std::string markdown = markdown_report(kTwoComparators);
+  EXPECT_NE(markdown.find("| task | comparator | VOC ↑ | reversed VOC ↓ | progress VOC |"),
+            std::string::npos);
+  EXPECT_NE(markdown.find("| open | pixels | 1.00 |"), std::string::npos);
+  EXPECT_NE(markdown.find("| push | pixels | — |"), std::string::npos);
+  EXPECT_NE(markdown.find("| mean | model | 0.30 |"), std::string::npos);
+  const size_t model_mean = markdown.find("| mean | model |");
+  const size_t row_end = markdown.find('\n', model_mean);
+  EXPECT_EQ(markdown.compare(row_end + 1, 17, "| mean | pixels |"), 0) << markdown;
+
+  const nlohmann::json json = nlohmann::json::parse(json_report(kTwoComparators));
+  std::vector<std::string> rows;
+  for (const auto& t : json["tasks"]) {
+    rows.push_back(t["task"].get<std::string>() + "/" + t["comparator"].get<std::string>());
+  }
+  EXPECT_EQ(rows, (std::vector<std::string>{"open/model", "open/pixels", "push/model", "push/pixels",
+                                            "mean/model", "mean/pixels"}));
+  EXPECT_EQ(json["tasks"][0]["modes"]["binary"]["clean"]["progress_voc"], 0.5);
+  EXPECT_TRUE(json["tasks"][3]["modes"]["binary"]["clean"]["voc"].is_null());
 }
 
 }  // namespace

@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: Apache-2.0
-// The reward rule (model.md §3) on hand-made score rows: no model involved.
+// The reward rule (model.md §3) on hand-made score rows, and its calibration on hand-made self-score
+// matrices: no model involved.
 #include <cmath>
+#include <string>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -128,6 +130,69 @@ TEST(ProgressGate, NanRowIsRejectedWithoutChangingState) {
 TEST(ProgressGate, SingleClipReferenceHasProgressOne) {
   ProgressGate gate({1.0f}, {0.0f}, RewardMode::kBinary);
   EXPECT_EQ(score(gate, {0.5f}).progress, 1.0f);
+}
+
+// Off-diagonal scores 0.1 and 0.3, three of each: mean 0.2, standard deviation 0.1. Clip 2 matches clip
+// 1 better than itself, so its maximum lies off the diagonal.
+const std::vector<float> kSelfScores = {0.9f, 0.1f, 0.3f,   //
+                                        0.1f, 0.8f, 0.3f,   //
+                                        0.1f, 0.3f, 0.25f};
+
+TEST(CalibrateGate, ScoreSlackIsSubtractedFromEachRowMaximum) {
+  const GateCalibration c = calibrate_gate(kSelfScores, 3, 0.25, SlackUnit::kScore);
+  EXPECT_EQ(c.progress_labels, (std::vector<float>{0.0f, 0.5f, 1.0f}));
+  EXPECT_EQ(c.self_max, (std::vector<float>{0.9f, 0.8f, 0.3f}));
+  ASSERT_EQ(c.thresholds.size(), 3u);
+  EXPECT_FLOAT_EQ(c.thresholds[0], 0.65f);
+  EXPECT_FLOAT_EQ(c.thresholds[1], 0.55f);
+  EXPECT_FLOAT_EQ(c.thresholds[2], 0.05f);
+  EXPECT_FLOAT_EQ(c.slack, 0.25f);
+  EXPECT_NEAR(c.score_spread, 0.1f, 1e-6);
+}
+
+TEST(CalibrateGate, SpreadSlackIsInUnitsOfTheOffDiagonalSpread) {
+  const GateCalibration c = calibrate_gate(kSelfScores, 3, 2.0, SlackUnit::kSpread);
+  EXPECT_NEAR(c.slack, 0.2f, 1e-6);  // 2 × 0.1
+  EXPECT_NEAR(c.thresholds[0], 0.7f, 1e-6);
+  EXPECT_NEAR(c.thresholds[1], 0.6f, 1e-6);
+  EXPECT_NEAR(c.thresholds[2], 0.1f, 1e-6);
+}
+
+TEST(CalibrateGate, OneClipHasProgressOneAndNoSpread) {
+  const GateCalibration c = calibrate_gate({0.7f}, 1, 3.0, SlackUnit::kSpread);
+  EXPECT_EQ(c.progress_labels, std::vector<float>{1.0f});
+  EXPECT_EQ(c.score_spread, 0.0f);
+  EXPECT_EQ(c.slack, 0.0f);
+  EXPECT_EQ(c.thresholds, std::vector<float>{0.7f});
+}
+
+TEST(CalibrateGate, BadInputIsRejected) {
+  auto rejects = [](const std::vector<float>& scores, int clips, double slack, const std::string& fragment) {
+    try {
+      calibrate_gate(scores, clips, slack, SlackUnit::kScore);
+      ADD_FAILURE() << "accepted: " << fragment;
+    } catch (const Error& e) {
+      EXPECT_EQ(e.code(), ErrorCode::kArgument);
+      EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos) << e.what();
+    }
+  };
+  rejects({0.1f, 0.2f, 0.3f}, 2, 0.5, "got 3 scores");
+  rejects({}, 0, 0.5, "at least one reference clip");
+  rejects({0.1f, NAN, 0.3f, 0.4f}, 2, 0.5, "g(r_0, r_1) is nan");
+  rejects({0.1f, 0.2f, INFINITY, 0.4f}, 2, 0.5, "g(r_1, r_0) is inf");
+  rejects({0.1f}, 1, -0.5, "slack must be finite and >= 0");
+  rejects({0.1f}, 1, NAN, "slack must be finite and >= 0");
+  rejects({0.1f}, 1, INFINITY, "slack must be finite and >= 0");
+}
+
+TEST(IsScoredFrame, FirstFullClipThenEveryKthFrame) {
+  // A clip spans frames t−4…t: the first is complete at t = 4; then every third frame.
+  std::vector<int> scored;
+  for (int t = 0; t < 12; ++t) {
+    if (is_scored_frame(t, 4, 3)) scored.push_back(t);
+  }
+  EXPECT_EQ(scored, (std::vector<int>{4, 7, 10}));
+  EXPECT_TRUE(is_scored_frame(0, 0, 1));
 }
 
 TEST(RewardMode, NamesRoundTrip) {

@@ -1,11 +1,29 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "rarm/progress_gate.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include "util/check.h"
 
 namespace rarm {
+namespace {
+
+float stddev_off_diagonal(const std::vector<float>& scores, int m) {
+  if (m < 2) return 0.0f;
+  double sum = 0, sum_sq = 0;
+  for (int i = 0; i < m; ++i) {
+    for (int j = 0; j < m; ++j) {
+      if (i == j) continue;
+      sum += scores[i * m + j];
+      sum_sq += static_cast<double>(scores[i * m + j]) * scores[i * m + j];
+    }
+  }
+  const double count = static_cast<double>(m) * (m - 1), mean = sum / count;
+  return static_cast<float>(std::sqrt(std::max(0.0, sum_sq / count - mean * mean)));
+}
+
+}  // namespace
 
 const char* reward_mode_name(RewardMode mode) noexcept {
   switch (mode) {
@@ -24,6 +42,32 @@ RewardMode parse_reward_mode(const std::string& name) {
   }
   fail(ErrorCode::kArgument, "unknown reward mode '", name,
        "' (expected binary, delta, ungated or similarity)");
+}
+
+GateCalibration calibrate_gate(const std::vector<float>& self_scores, int clip_count, double slack,
+                               SlackUnit unit) {
+  RARM_CHECK(clip_count >= 1, ErrorCode::kArgument, "calibrate_gate needs at least one reference clip, got ",
+             clip_count);
+  const int M = clip_count;
+  RARM_CHECK(self_scores.size() == static_cast<size_t>(M) * M, ErrorCode::kArgument, "calibrate_gate: ", M,
+             " clips need a ", M, "x", M, " self-score matrix (", static_cast<size_t>(M) * M,
+             " scores), got ", self_scores.size(), " scores");
+  RARM_CHECK(std::isfinite(slack) && slack >= 0, ErrorCode::kArgument, "slack must be finite and >= 0, got ",
+             slack);
+  for (size_t i = 0; i < self_scores.size(); ++i) {
+    RARM_CHECK(std::isfinite(self_scores[i]), ErrorCode::kArgument, "self-score g(r_", i / M, ", r_", i % M,
+               ") is ", self_scores[i], " (does the checkpoint hold NaN or Inf weights?)");
+  }
+  GateCalibration c;
+  c.score_spread = stddev_off_diagonal(self_scores, M);
+  c.slack = static_cast<float>(unit == SlackUnit::kScore ? slack : slack * c.score_spread);
+  for (int j = 0; j < M; ++j) {
+    const auto row = self_scores.begin() + static_cast<ptrdiff_t>(j) * M;
+    c.self_max.push_back(*std::max_element(row, row + M));
+    c.thresholds.push_back(c.self_max.back() - c.slack);
+    c.progress_labels.push_back(M == 1 ? 1.0f : static_cast<float>(j) / static_cast<float>(M - 1));
+  }
+  return c;
 }
 
 ProgressGate::ProgressGate(std::vector<float> progress_labels, std::vector<float> thresholds,

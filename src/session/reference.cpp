@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "model/preprocess.h"
+#include "rarm/progress_gate.h"
 #include "rarm/video.h"
 #include "session/reference_impl.h"
 #include "util/check.h"
@@ -30,20 +31,6 @@ namespace {
 // Frames encoded per batch: enough for large GEMMs, little enough to keep activations small.
 constexpr size_t kEncodeBatch = 8;
 
-float stddev_off_diagonal(const std::vector<float>& scores, int m) {
-  if (m < 2) return 0.0f;
-  double sum = 0, sum_sq = 0;
-  for (int i = 0; i < m; ++i) {
-    for (int j = 0; j < m; ++j) {
-      if (i == j) continue;
-      sum += scores[i * m + j];
-      sum_sq += static_cast<double>(scores[i * m + j]) * scores[i * m + j];
-    }
-  }
-  const double count = static_cast<double>(m) * (m - 1), mean = sum / count;
-  return static_cast<float>(std::sqrt(std::max(0.0, sum_sq / count - mean * mean)));
-}
-
 }  // namespace
 
 std::shared_ptr<const Reference> Reference::from_frames(std::shared_ptr<const Model> model,
@@ -68,6 +55,7 @@ std::shared_ptr<const Reference> Reference::from_frames(std::shared_ptr<const Mo
     }
   }
   const double slack = options.slack.value_or(c.gate_slack);
+  // calibrate_gate checks the slack too, but only after the encoding: a bad one should not cost it.
   RARM_CHECK(std::isfinite(slack) && slack >= 0, ErrorCode::kArgument,
              "slack must be finite and >= 0, got ", slack);
 
@@ -117,15 +105,7 @@ std::shared_ptr<const Reference> Reference::from_frames(std::shared_ptr<const Mo
     report(static_cast<int64_t>(frames.size()) + i + 1);
   }
 
-  impl->score_spread = stddev_off_diagonal(impl->self_scores, M);
-  const SlackUnit unit = options.slack_unit.value_or(c.gate_slack_unit);
-  impl->slack = static_cast<float>(unit == SlackUnit::kScore ? slack : slack * impl->score_spread);
-  for (int j = 0; j < M; ++j) {
-    const auto row = impl->self_scores.begin() + static_cast<ptrdiff_t>(j) * M;
-    impl->self_max.push_back(*std::max_element(row, row + M));
-    impl->thresholds.push_back(impl->self_max.back() - impl->slack);
-    impl->progress_labels.push_back(M == 1 ? 1.0f : static_cast<float>(j) / static_cast<float>(M - 1));
-  }
+  impl->gate = calibrate_gate(impl->self_scores, M, slack, options.slack_unit.value_or(c.gate_slack_unit));
   return std::shared_ptr<const Reference>(new Reference(std::move(impl)));
 }
 
@@ -149,11 +129,11 @@ int Reference::frame_count() const noexcept { return impl_->frame_count; }
 int Reference::clip_count() const noexcept { return impl_->clip_count(); }
 int Reference::frame_stride() const noexcept { return impl_->frame_stride; }
 int Reference::clip_start(int j) const noexcept { return j * impl_->window_step; }
-const std::vector<float>& Reference::progress_labels() const noexcept { return impl_->progress_labels; }
-const std::vector<float>& Reference::self_max() const noexcept { return impl_->self_max; }
-const std::vector<float>& Reference::thresholds() const noexcept { return impl_->thresholds; }
-float Reference::slack() const noexcept { return impl_->slack; }
-float Reference::score_spread() const noexcept { return impl_->score_spread; }
+const std::vector<float>& Reference::progress_labels() const noexcept { return impl_->gate.progress_labels; }
+const std::vector<float>& Reference::self_max() const noexcept { return impl_->gate.self_max; }
+const std::vector<float>& Reference::thresholds() const noexcept { return impl_->gate.thresholds; }
+float Reference::slack() const noexcept { return impl_->gate.slack; }
+float Reference::score_spread() const noexcept { return impl_->gate.score_spread; }
 const std::vector<float>& Reference::self_scores() const noexcept { return impl_->self_scores; }
 
 }  // namespace rarm

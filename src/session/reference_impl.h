@@ -7,6 +7,7 @@
 
 #include "model/comparator.h"
 #include "model/model_impl.h"
+#include "rarm/progress_gate.h"
 #include "rarm/reference.h"
 
 namespace rarm::detail {
@@ -17,12 +18,8 @@ struct ReferenceImpl {
   int frame_stride = 1;
   int window_step = 1;
   std::vector<ReferenceClip> clips;  // cached K/V of r_j
-  std::vector<float> progress_labels;
-  std::vector<float> self_max;
-  std::vector<float> thresholds;
   std::vector<float> self_scores;  // M×M, row = query clip
-  float slack = 0.0f;
-  float score_spread = 0.0f;
+  GateCalibration gate;            // from self_scores
 
   const ModelImpl& model_impl() const { return model->impl(); }
   int clip_count() const { return static_cast<int>(clips.size()); }

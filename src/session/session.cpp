@@ -31,7 +31,7 @@ struct RewardSession::State {
   ThreadPool& pool() { return options.pool ? *options.pool : *own_pool; }
   int64_t span() const { return static_cast<int64_t>(config().clip_length - 1) * ref().frame_stride; }
 
-  bool is_scored(int64_t t) const { return t >= span() && (t - span()) % options.score_every == 0; }
+  bool is_scored(int64_t t) const { return is_scored_frame(t, span(), options.score_every); }
   // Whether frame t belongs to a clip that will be scored (now or later).
   bool is_needed(int64_t t) const {
     for (int k = 0; k < config().clip_length; ++k) {

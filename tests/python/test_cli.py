@@ -255,19 +255,45 @@ def test_eval_from_a_manifest_reports_every_mode_and_condition(tmp_path):
                  "--modes", "binary,delta", "--perturb", "glare,2x-faster", "--json", tmp_path / "r.json",
                  "--out", tmp_path / "r.md", "--plots", tmp_path / "plots")
     report = json.loads((tmp_path / "r.json").read_text())
-    assert [t["task"] for t in report["tasks"]] == ["slide", "mean"]
-    slide = report["tasks"][0]["modes"]
-    assert set(slide) == {"binary", "delta"}
-    assert set(slide["binary"]["perturbed"]) == {"glare", "2x-faster"}
-    for metrics in [slide["binary"]["clean"], *slide["binary"]["perturbed"].values()]:
-        assert metrics["voc"] is None or -1.0 <= metrics["voc"] <= 1.0
-        assert metrics["auc"] is None or 0.0 <= metrics["auc"] <= 1.0
-    # delta rewards sum to the final progress
-    clean = slide["delta"]["clean"]
-    assert clean["success_reward"] == pytest.approx(clean["success_final_progress"], abs=1e-5)
+    # the pixel baseline is evaluated beside the model by default
+    assert [(t["task"], t["comparator"]) for t in report["tasks"]] == [
+        ("slide", "tiny_model"), ("slide", "pixels"), ("mean", "tiny_model"), ("mean", "pixels")]
+    for task in report["tasks"][:2]:
+        slide = task["modes"]
+        assert set(slide) == {"binary", "delta"}
+        assert set(slide["binary"]["perturbed"]) == {"glare", "2x-faster"}
+        for metrics in [slide["binary"]["clean"], *slide["binary"]["perturbed"].values()]:
+            for voc in ("voc", "reversed_voc", "progress_voc"):
+                assert metrics[voc] is None or -1.0 <= metrics[voc] <= 1.0
+            assert metrics["auc"] is None or 0.0 <= metrics["auc"] <= 1.0
+        # delta rewards sum to the final progress
+        clean = slide["delta"]["clean"]
+        assert clean["success_reward"] == pytest.approx(clean["success_final_progress"], abs=1e-5)
     assert "reward mode `binary`" in result.stdout and (tmp_path / "r.md").read_text() == result.stdout
-    for mode in ("binary", "delta"):
-        assert cv2.imread(str(tmp_path / "plots" / f"slide_{mode}.png")) is not None
+    assert "| mean | tiny_model |" in result.stdout and "| mean | pixels |" in result.stdout
+    for comparator in ("tiny_model", "pixels"):
+        for mode in ("binary", "delta"):
+            assert cv2.imread(str(tmp_path / "plots" / f"slide_{comparator}_{mode}.png")) is not None
+
+
+def test_eval_baselines_none_a_checkpoint_and_bad_lists(tmp_path, videos):
+    untrained = tmp_path / "untrained.safetensors"
+    untrained.write_bytes(MODEL.read_bytes())
+    common = ["eval", "--reference", videos["reference"], "--successes", videos["rollout"], "--failures",
+              videos["reference"], "--model", MODEL, "--quiet", "--no-audit", "--json", tmp_path / "r.json"]
+    run(*common, "--baselines", "none", "--window-step", 2)
+    report = json.loads((tmp_path / "r.json").read_text())
+    assert [t["comparator"] for t in report["tasks"]] == ["tiny_model", "tiny_model"]
+    assert report["tasks"][0]["reference_clips"] == 4  # 12 frames, clips span 5, one every 2 frames
+    run(*common, "--baselines", f"pixels,{untrained}")
+    report = json.loads((tmp_path / "r.json").read_text())
+    assert [t["comparator"] for t in report["tasks"]] == ["tiny_model", "pixels", "untrained"] * 2
+    # the same checkpoint under another name scores the same
+    assert report["tasks"][2]["modes"] == report["tasks"][0]["modes"]
+    assert "none cannot be combined" in run(*common, "--baselines", "none,pixels", expect=2).stderr
+    assert "both be reported as 'pixels'" in run(*common, "--baselines", "pixels,pixels", expect=2).stderr
+    assert "both be reported as 'tiny_model'" in run(*common, "--baselines", MODEL, expect=2).stderr
+    assert "--window-step needs an integer >= 1" in run(*common, "--window-step", 0, expect=2).stderr
 
 
 def test_eval_rejects_a_manifest_without_reference(tmp_path):

@@ -1,0 +1,49 @@
+// SPDX-License-Identifier: Apache-2.0
+// What `rarm eval` compares rollouts with, the learned model or a baseline, behind one interface: each gives
+// score rows on RewardSession's schedule and a gate calibration, so that replaying them under each reward
+// mode and the metrics are the same code for every comparator.
+#pragma once
+
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "rarm/progress_gate.h"
+#include "rarm/reference.h"
+#include "rarm/session.h"
+#include "rarm/video.h"
+
+namespace rarm::eval {
+
+/// How rollouts are scored, the same for every comparator.
+struct ScoringOptions {
+  ReferenceOptions reference;  ///< stride, window step and slack; unset fields: the model's defaults
+  int score_every = 1;
+  int n_threads = 1;
+};
+
+/// One task's reference, calibrated: scores rollouts against it.
+class RolloutScorer {
+ public:
+  virtual ~RolloutScorer() = default;
+  /// The gate calibration from the reference's self-scores; one progress label per reference clip.
+  virtual const GateCalibration& calibration() const = 0;
+  /// One Step per frame, as a binary-mode RewardSession with `keep_scores` gives them: a frame is scored
+  /// where `is_scored_frame` says, and its Step holds the whole score row. Throws rarm::Error naming a bad
+  /// frame.
+  virtual std::vector<Step> score(const std::vector<Image>& frames) const = 0;
+};
+
+/// Calibrates a RolloutScorer on one task's reference frames. Throws rarm::Error for a reference too
+/// short for one clip or a bad option.
+using ScorerFactory =
+    std::function<std::unique_ptr<RolloutScorer>(const std::vector<Image>& reference, const ScoringOptions&)>;
+
+/// A comparator and the name reports show it under.
+struct Comparator {
+  std::string name;
+  ScorerFactory calibrate;
+};
+
+}  // namespace rarm::eval

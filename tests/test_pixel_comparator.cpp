@@ -1,0 +1,261 @@
+// SPDX-License-Identifier: Apache-2.0
+// The pixel baseline of `rarm eval` on synthetic videos: its features, its score, its scorer (clips,
+// schedule, gate) and the benchmark metrics it yields.
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <numeric>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <opencv2/imgcodecs.hpp>
+
+#include "evaluation.h"
+#include "model_comparator.h"
+#include "pixel_comparator.h"
+#include "pixel_features.h"
+#include "rarm/error.h"
+#include "rarm/model.h"
+
+namespace rarm::eval {
+namespace {
+
+constexpr int kSide = 32, kFrames = 40, kSquare = 8;
+constexpr uint8_t kBackground = 30;
+
+// A bright square sliding left to right over kFrames frames of kSide × kSide, its edge columns shaded by
+// coverage so that every frame differs from the last.
+Image square_at(double left) {
+  Image image{kSide, kSide, std::vector<uint8_t>(kSide * kSide * 3, kBackground)};
+  for (int x = 0; x < kSide; ++x) {
+    const double coverage = std::max(0.0, std::min(x + 1.0, left + kSquare) - std::max<double>(x, left));
+    const auto value = static_cast<uint8_t>(std::lround(kBackground + coverage * (255 - kBackground)));
+    for (int y = 12; y < 12 + kSquare; ++y) {
+      for (int c = 0; c < 3; ++c) image.rgb[(y * kSide + x) * 3 + c] = value;
+    }
+  }
+  return image;
+}
+
+std::vector<Image> moving_square() {
+  std::vector<Image> frames;
+  for (int t = 0; t < kFrames; ++t) frames.push_back(square_at(t * (kSide - kSquare) / (kFrames - 1.0)));
+  return frames;
+}
+
+std::vector<Image> reversed_video(std::vector<Image> frames) {
+  std::reverse(frames.begin(), frames.end());
+  return frames;
+}
+
+// The square parked where it is half way: nothing moves.
+std::vector<Image> static_video() { return std::vector<Image>(kFrames, moving_square()[kFrames / 2]); }
+
+// Clips of 3 frames at stride 2 (a clip spans frames t−4…t), a slack of 0.1 score units.
+constexpr int kSpan = 4;
+ModelConfig clip_shape() {
+  ModelConfig like;
+  like.clip_length = 3;
+  like.frame_stride = 2;
+  like.gate_slack = 0.1;
+  like.gate_slack_unit = SlackUnit::kScore;
+  return like;
+}
+
+std::unique_ptr<RolloutScorer> pixel_scorer(const std::vector<Image>& reference,
+                                            ScoringOptions options = {}) {
+  return pixel_comparator(clip_shape()).calibrate(reference, options);
+}
+
+double norm(const PixelFeature& v) {
+  return std::sqrt(std::inner_product(v.begin(), v.end(), v.begin(), 0.0));
+}
+
+PixelClip clip_of(const std::vector<Image>& video, std::vector<int> frames) {
+  std::vector<PixelFeature> features;
+  for (int f : frames) features.push_back(pixel_feature(video[f]));
+  std::vector<const PixelFeature*> pointers;
+  for (const PixelFeature& f : features) pointers.push_back(&f);
+  return pixel_clip(pointers);
+}
+
+TEST(PixelFeature, IsZeroMeanAndUnitNormOrZeroForAUniformFrame) {
+  const PixelFeature f = pixel_feature(moving_square()[3]);
+  ASSERT_EQ(f.size(), static_cast<size_t>(kPixelFeatureSide * kPixelFeatureSide * 3));
+  EXPECT_NEAR(std::accumulate(f.begin(), f.end(), 0.0), 0.0, 1e-4);
+  EXPECT_NEAR(norm(f), 1.0, 1e-5);
+  const Image grey{kSide, kSide, std::vector<uint8_t>(kSide * kSide * 3, 77)};
+  const PixelFeature uniform = pixel_feature(grey);
+  EXPECT_EQ(norm(uniform), 0.0);
+  EXPECT_THROW(pixel_feature(Image{kSide, kSide, std::vector<uint8_t>(10)}), Error);
+  EXPECT_THROW(pixel_feature(Image{}), Error);
+}
+
+TEST(PixelClip, StillPairsGiveZeroDifferencesAndMotionUnitOnes) {
+  const std::vector<Image> video = moving_square();
+  std::vector<Image> nearly_still = {video[0], video[0], video[6]};
+  nearly_still[1].rgb[(14 * kSide + 20) * 3] += 1;  // one level in one channel of one pixel: noise
+  const PixelClip clip = clip_of(nearly_still, {0, 1, 2});
+  ASSERT_EQ(clip.frames.size(), 3u);
+  ASSERT_EQ(clip.differences.size(), 2u);
+  EXPECT_EQ(norm(clip.differences[0]), 0.0);
+  EXPECT_NEAR(norm(clip.differences[1]), 1.0, 1e-5);
+}
+
+TEST(PixelScore, SelfScoreIsTwoAndReversalFlipsTheDifferenceTerm) {
+  const std::vector<Image> video = moving_square();
+  const PixelClip forward = clip_of(video, {10, 12, 14});
+  const PixelScore self = pixel_score(forward, forward);
+  EXPECT_NEAR(self.frame_term, 1.0, 1e-5);
+  EXPECT_NEAR(self.difference_term, 1.0, 1e-5);
+  EXPECT_NEAR(self.total(), 2.0, 1e-5);
+  const PixelScore backward = pixel_score(clip_of(video, {14, 12, 10}), forward);
+  EXPECT_LT(backward.difference_term, 0.0);
+  EXPECT_GT(backward.frame_term, 0.0);  // the same frames, in another order
+  EXPECT_THROW(pixel_score(clip_of(video, {10, 12}), forward), Error);
+}
+
+TEST(PixelComparator, TheReferenceMatchesItselfClipByClip) {
+  const std::vector<Image> video = moving_square();
+  const auto scorer = pixel_scorer(video);
+  const int M = kFrames - kSpan;
+  ASSERT_EQ(scorer->calibration().progress_labels.size(), static_cast<size_t>(M));
+  const std::vector<Step> steps = scorer->score(video);
+  ASSERT_EQ(steps.size(), static_cast<size_t>(kFrames));
+  for (int t = 0; t < kFrames; ++t) {
+    SCOPED_TRACE("frame " + std::to_string(t));
+    EXPECT_EQ(steps[t].frame_index, t);
+    EXPECT_EQ(steps[t].scored, t >= kSpan);
+    if (!steps[t].scored) continue;
+    EXPECT_EQ(steps[t].scores.size(), static_cast<size_t>(M));
+    EXPECT_EQ(steps[t].matched_clip, t - kSpan);  // the clip ending at this very frame
+    EXPECT_NEAR(steps[t].match_score, 2.0, 1e-5);
+    EXPECT_TRUE(steps[t].confident);
+  }
+  EXPECT_EQ(steps.back().progress, 1.0f);
+}
+
+TEST(PixelComparator, WindowStepAndScoreEveryThinClipsAndSteps) {
+  const std::vector<Image> video = moving_square();
+  ScoringOptions options;
+  options.reference.window_step = 2;
+  options.score_every = 2;
+  const auto scorer = pixel_scorer(video, options);
+  const size_t clips = (kFrames - kSpan - 1) / 2 + 1;
+  ASSERT_EQ(scorer->calibration().progress_labels.size(), clips);
+  for (const Step& step : scorer->score(video)) {
+    EXPECT_EQ(step.scored, step.frame_index >= kSpan && (step.frame_index - kSpan) % 2 == 0);
+    if (step.scored) {
+      EXPECT_EQ(step.matched_clip, (step.frame_index - kSpan) / 2);
+    }
+  }
+}
+
+TEST(PixelComparator, AReversedRolloutScoresBelowTheForwardOneAndIsNotConfident) {
+  const std::vector<Image> video = moving_square(), backwards = reversed_video(video);
+  const auto scorer = pixel_scorer(video);
+  const std::vector<Step> forward = scorer->score(video), reversed = scorer->score(backwards);
+  for (int t = kSpan; t < kFrames; ++t) {
+    SCOPED_TRACE("frame " + std::to_string(t));
+    const int j = reversed[t].matched_clip;
+    const PixelScore terms =
+        pixel_score(clip_of(backwards, {t - 4, t - 2, t}), clip_of(video, {j, j + 2, j + 4}));
+    EXPECT_LT(terms.difference_term, 0.0);
+    EXPECT_NEAR(terms.total(), reversed[t].match_score, 1e-5);
+    EXPECT_LT(reversed[t].match_score, forward[t].match_score);
+    EXPECT_FALSE(reversed[t].confident);
+  }
+}
+
+TEST(PixelComparator, ScoresOnTheScheduleOfARewardSession) {
+  const auto model = Model::load(std::string(RARM_TEST_DATA_DIR) + "/tiny_model.safetensors");
+  const std::vector<Image> video = moving_square();
+  ScoringOptions options;
+  options.reference.window_step = 3;
+  options.score_every = 3;
+  const auto learned = model_comparator("tiny", model).calibrate(video, options);
+  const auto pixels = pixel_comparator(model->config()).calibrate(video, options);
+  EXPECT_EQ(pixels->calibration().progress_labels, learned->calibration().progress_labels);
+  const std::vector<Step> a = learned->score(video), b = pixels->score(video);
+  ASSERT_EQ(a.size(), b.size());
+  int scored = 0;
+  for (size_t t = 0; t < a.size(); ++t) {
+    EXPECT_EQ(a[t].frame_index, b[t].frame_index);
+    EXPECT_EQ(a[t].scored, b[t].scored) << "frame " << t;
+    EXPECT_EQ(a[t].scores.size(), b[t].scores.size()) << "frame " << t;
+    scored += b[t].scored;
+  }
+  EXPECT_GT(scored, 5);
+}
+
+TEST(PixelComparator, BadInputIsRejected) {
+  const std::vector<Image> video = moving_square();
+  try {
+    pixel_scorer({video.begin(), video.begin() + kSpan});
+    ADD_FAILURE() << "a reference shorter than one clip was accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("needs at least 5"), std::string::npos) << e.what();
+  }
+  ScoringOptions options;
+  options.reference.window_step = 0;
+  EXPECT_THROW(pixel_scorer(video, options), Error);
+  options = {};
+  options.score_every = 0;
+  EXPECT_THROW(pixel_scorer(video, options), Error);
+  options = {};
+  options.reference.slack = -1.0;
+  EXPECT_THROW(pixel_scorer(video, options), Error);
+  std::vector<Image> broken = video;
+  broken[7].rgb.resize(5);
+  try {
+    pixel_scorer(video)->score(broken);
+    ADD_FAILURE() << "a broken rollout frame was accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("rollout frame 7"), std::string::npos) << e.what();
+  }
+}
+
+// `video` as a folder of PNG files, which read_frames reads back in order.
+std::string write_folder(const std::string& name, const std::vector<Image>& video) {
+  const std::filesystem::path dir = std::filesystem::path(RARM_TEST_TMP_DIR) / "pixel_comparator" / name;
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  for (size_t t = 0; t < video.size(); ++t) {
+    char file[32];
+    std::snprintf(file, sizeof file, "frame_%03zu.png", t);
+    // Grey levels only: RGB and OpenCV's BGR are the same bytes.
+    const cv::Mat image(video[t].height, video[t].width, CV_8UC3,
+                        const_cast<uint8_t*>(video[t].rgb.data()));
+    EXPECT_TRUE(cv::imwrite((dir / file).string(), image));
+  }
+  return dir.string();
+}
+
+TEST(PixelComparatorEvaluation, VocFollowsTheMatchesAndTheGateStopsAStillRollout) {
+  const std::string forward = write_folder("forward", moving_square());
+  const std::string still = write_folder("still", static_video());
+  EvalOptions options;
+  options.modes = {RewardMode::kBinary, RewardMode::kUngated};
+  options.audit = false;
+  const std::vector<TaskResult> results =
+      evaluate({pixel_comparator(clip_shape())}, {{"slide", forward, {forward}, {still}}}, options);
+  ASSERT_EQ(results.size(), 1u);
+  EXPECT_EQ(results[0].comparator, "pixels");
+  EXPECT_EQ(results[0].reference_clips, kFrames - kSpan);
+  const Metrics& binary = results[0].modes[0].clean;
+  EXPECT_DOUBLE_EQ(binary.voc, 1.0);
+  EXPECT_DOUBLE_EQ(binary.progress_voc, 1.0);
+  EXPECT_LE(binary.reversed_voc, 0.0);
+  EXPECT_DOUBLE_EQ(binary.success_final_progress, 1.0);
+  EXPECT_EQ(binary.failure_final_progress, 0.0);  // the still rollout never passes the gate
+  EXPECT_DOUBLE_EQ(binary.auc, 1.0);
+  const Metrics& ungated = results[0].modes[1].clean;
+  EXPECT_LT(ungated.reversed_voc, -0.5);          // backwards, the matches run backwards
+  EXPECT_GT(ungated.failure_final_progress, 0.3);  // without the gate the still square counts as progress
+}
+
+}  // namespace
+}  // namespace rarm::eval
