@@ -17,6 +17,9 @@ class UsageError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+/// The non-empty items of a comma-separated option value ("a,,b" gives a and b).
+std::vector<std::string> split_list(const std::string& text);
+
 /// The options and positional arguments given to one subcommand.
 class ParsedArgs {
  public:

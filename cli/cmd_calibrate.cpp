@@ -1,18 +1,22 @@
 // SPDX-License-Identifier: Apache-2.0
 // rarm calibrate: encodes a reference and shows what the confidence gate will use: per clip j its
-// progress label π_j, self-comparison maximum m_j and threshold δ_j = m_j − Δ.
+// progress label π_j, self-comparison maximum m_j and threshold δ_j = m_j − Δ, and how that gate treats a
+// replay of the reference itself.
 #include <cstdio>
 
 #include "commands.h"
 #include "pipeline.h"
 #include "plots.h"
+#include "self_replay.h"
 
 namespace rarm::cli {
 
 int run_calibrate(const std::vector<std::string>& argv) {
   ArgParser parser("calibrate",
                    "Encodes and calibrates a reference demonstration and prints each clip's progress label,\n"
-                   "self-comparison maximum and gate threshold.",
+                   "self-comparison maximum and gate threshold, and how often the gate accepts the\n"
+                   "reference's own clips replayed as a rollout (self pass) and matches them to themselves\n"
+                   "(self match).",
                    "--reference REF [options]");
   add_reference_options(parser);
   parser.add_option("heatmap", "PNG", "draw the reference's self-comparison matrix g(r_j, r_k)");
@@ -30,8 +34,17 @@ int run_calibrate(const std::vector<std::string>& argv) {
   std::printf("model         %s\n", reference->model().path().c_str());
   std::printf("clips         %d (clip length %d, stride %d)\n", reference->clip_count(), config.clip_length,
               reference->frame_stride());
-  std::printf("slack         %.6g (score units)\n", reference->slack());
-  std::printf("score spread  %.6g\n\n", reference->score_spread());
+  std::printf("slack         %.6g (score units)", reference->slack());
+  if (reference->score_spread() > 0) {
+    std::printf(" = %.4g x score spread", reference->slack() / reference->score_spread());
+  }
+  std::printf("\nscore spread  %.6g\n", reference->score_spread());
+  const SelfReplay replay =
+      replay_reference(reference->self_scores(), reference->progress_labels(), reference->thresholds());
+  std::printf("self pass     %.4f (%d of %d clips, replayed, clear the gate at their best match)\n",
+              replay.pass_fraction(), replay.passed, replay.clips);
+  std::printf("self match    %.4f (%d of %d clips best match themselves), mean |j* - j| %.4g clips\n\n",
+              replay.match_fraction(), replay.self_matched, replay.clips, replay.mean_offset);
   std::printf("%6s %6s %10s %10s %10s\n", "clip", "start", "progress", "self max", "threshold");
   for (int j = 0; j < reference->clip_count(); ++j) {
     std::printf("%6d %6d %10.4f %10.4f %10.4f\n", j, reference->clip_start(j),

@@ -7,7 +7,6 @@
 #include <filesystem>
 #include <fstream>
 #include <set>
-#include <sstream>
 
 #include "benchmark_manifest.h"
 #include "commands.h"
@@ -22,15 +21,6 @@
 
 namespace rarm::cli {
 namespace {
-
-std::vector<std::string> split_list(const std::string& text) {
-  std::vector<std::string> items;
-  std::stringstream in(text);
-  for (std::string item; std::getline(in, item, ',');) {
-    if (!item.empty()) items.push_back(item);
-  }
-  return items;
-}
 
 std::vector<eval::Perturbation> parse_perturbations(const std::string& text) {
   if (text.empty()) return {};
@@ -130,7 +120,7 @@ int run_eval(const std::vector<std::string>& argv) {
   options.audit = !args.has("no-audit");
   options.scoring.reference = reference_options(args);
   options.scoring.score_every = args.get_int("score-every", 1, 1);
-  options.scoring.n_threads = args.get_int("threads", 1, 1);
+  options.scoring.n_threads = thread_count(args);
   const auto model = load_model(args.get("model"));
   const std::vector<eval::Comparator> compared = comparators(model, args.get("baselines", "pixels"));
 

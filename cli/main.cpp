@@ -26,6 +26,8 @@ const Command kCommands[] = {
     {"compare", "draw the rollout x reference score matrix with the matched path", rarm::cli::run_compare},
     {"eval", "measure reward quality on success and failure rollouts (VOC, AUC, probes)",
      rarm::cli::run_eval},
+    {"adapt", "fine-tune a checkpoint on one reference demonstration (runs PyTorch's train.adapt)",
+     rarm::cli::run_adapt},
     {"info", "show a model's config, parameter count and tensors", rarm::cli::run_info},
 };
 

@@ -38,10 +38,14 @@ ReferenceSettings reference_settings(const ParsedArgs& args) {
   settings.path = args.require("reference");
   settings.model_path = args.get("model");
   settings.options = reference_options(args);
-  const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  settings.threads = args.get_int("threads", cores, 1);
+  settings.threads = thread_count(args);
   settings.quiet = args.has("quiet");
   return settings;
+}
+
+int thread_count(const ParsedArgs& args) {
+  const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  return args.get_int("threads", cores, 1);
 }
 
 ReferenceOptions reference_options(const ParsedArgs& args) {

@@ -31,6 +31,8 @@ struct ReferenceSettings {
 };
 /// Throws UsageError for a missing --reference or a malformed value.
 ReferenceSettings reference_settings(const ParsedArgs& args);
+/// What --threads asks for: at least 1, by default one per core. Throws UsageError for a malformed value.
+int thread_count(const ParsedArgs& args);
 /// What --stride, --window-step, --slack and --slack-unit ask for (no pool, no progress callback).
 /// Throws UsageError for a malformed value.
 ReferenceOptions reference_options(const ParsedArgs& args);

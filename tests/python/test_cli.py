@@ -84,7 +84,7 @@ def progress_increases(progress):
 def test_version_and_help():
     assert re.fullmatch(r"rarm \d+\.\d+\.\d+\n", run("--version").stdout)
     top = run("--help").stdout
-    for command in ("score", "calibrate", "compare", "info"):
+    for command in ("score", "calibrate", "compare", "eval", "adapt", "info"):
         assert command in top
         assert "--help" in run(command, "--help").stdout
     assert "--score-every K" in run("score", "--help").stdout
@@ -165,7 +165,10 @@ def test_calibrate(videos, tmp_path):
                  "--heatmap", heatmap)
     clips = 12 - CLIP_SPAN + 1
     assert re.search(rf"^clips\s+{clips} \(clip length 3, stride 2\)$", result.stdout, re.M)
-    assert re.search(r"^slack\s+0\.5 \(score units\)$", result.stdout, re.M)
+    spread = float(re.search(r"^score spread\s+(\S+)$", result.stdout, re.M)[1])
+    assert spread > 0
+    in_spreads = re.search(r"^slack\s+0\.5 \(score units\) = (\S+) x score spread$", result.stdout, re.M)
+    assert in_spreads and math.isclose(float(in_spreads[1]), 0.5 / spread, rel_tol=1e-3)
     table = calibration_table(result.stdout)
     assert [int(row[0]) for row in table] == list(range(clips))
     for j, _start, progress, self_max, threshold in table:
@@ -177,6 +180,50 @@ def test_calibrate(videos, tmp_path):
     tighter = calibration_table(run("calibrate", "--reference", videos["reference"], "--model", MODEL,
                                     "--slack", 0.25, "--quiet").stdout)
     assert all(math.isclose(t[4], t[3] - 0.25, abs_tol=2e-4) for t in tighter)
+
+
+def self_replay(stdout):
+    """(pass fraction, passed, clips), (match fraction, matched, clips, mean |j* − j|) from rarm calibrate."""
+    passed = re.search(r"^self pass\s+(\S+) \((\d+) of (\d+) clips, replayed, clear the gate", stdout, re.M)
+    matched = re.search(r"^self match\s+(\S+) \((\d+) of (\d+) clips best match themselves\), "
+                        r"mean \|j\* - j\| (\S+) clips$", stdout, re.M)
+    assert passed and matched, stdout
+    return ((float(passed[1]), int(passed[2]), int(passed[3])),
+            (float(matched[1]), int(matched[2]), int(matched[3]), float(matched[4])))
+
+
+def test_calibrate_self_replay_grows_with_the_slack(videos):
+    clips = 12 - CLIP_SPAN + 1
+    replays = [self_replay(run("calibrate", "--reference", videos["reference"], "--model", MODEL,
+                               "--threads", 1, "--quiet", "--slack", slack).stdout)
+               for slack in (0, 0.1, 0.5, 1000)]
+    for (pass_fraction, passed, total), (match_fraction, matched, total_matched, offset) in replays:
+        assert total == total_matched == clips
+        assert 0 <= pass_fraction <= 1 and pass_fraction == pytest.approx(passed / clips, abs=1e-4)
+        assert 0 <= match_fraction <= 1 and match_fraction == pytest.approx(matched / clips, abs=1e-4)
+        assert 0 <= offset <= clips - 1
+        assert (offset == 0) == (matched == clips)
+    pass_fractions = [p[0] for p, _ in replays]
+    assert pass_fractions == sorted(pass_fractions), "a larger slack lowered the self-pass fraction"
+    assert pass_fractions[-1] == 1.0  # a slack beyond every score difference passes every clip
+    assert len({m for _, m in replays}) == 1, "the best matches depend on the slack"
+
+
+def test_calibrate_self_replay_matches_the_self_scores(videos):
+    rarm = pytest.importorskip("rarm", reason="the rarm extension is not built")
+    reference = rarm.Reference.from_file(str(videos["reference"]), rarm.Model.load(str(MODEL)), slack=0.05)
+    scores, thresholds = np.asarray(reference.self_scores), np.asarray(reference.thresholds)
+    best = scores.argmax(axis=1)  # the first maximum: ties go to the lowest clip, as in the gate
+    clips = len(best)
+    passed = int((scores[np.arange(clips), best] >= thresholds[best]).sum())
+    matched = int((best == np.arange(clips)).sum())
+    offset = float(np.abs(best - np.arange(clips)).mean())
+
+    stdout = run("calibrate", "--reference", videos["reference"], "--model", MODEL, "--threads", 1, "--quiet",
+                 "--slack", 0.05).stdout
+    (_, cli_passed, _), (_, cli_matched, _, cli_offset) = self_replay(stdout)
+    assert (cli_passed, cli_matched) == (passed, matched)
+    assert cli_offset == pytest.approx(offset, rel=1e-3)
 
 
 def test_calibrate_reads_an_image_folder(tmp_path):
@@ -302,3 +349,47 @@ def test_eval_rejects_a_manifest_without_reference(tmp_path):
         {"episodes": [{"task": "slide", "role": "success", "video": "ok.mp4"}]}))
     result = run("eval", "--benchmark", tmp_path / "m.json", "--model", MODEL, expect=1)
     assert "task slide has no reference" in result.stderr
+
+
+def parameter_count(model):
+    return int(re.search(r"^parameters\s+(\d+)$", run("info", model).stdout, re.M)[1])
+
+
+def test_adapt_writes_a_checkpoint_the_runtime_loads(tmp_path):
+    pytest.importorskip("torch")
+    from test_adapt import write_square_video  # 32×32 PNG frames of a sliding square
+
+    write_square_video(tmp_path / "reference", 40, (0, 0, 255), 0)
+    others = tmp_path / "other videos"  # a space in the path: no shell in between
+    colours = [(0, 255, 0), (255, 0, 0), (0, 255, 255), (255, 255, 0), (255, 0, 255), (200, 200, 200)]
+    for i, colour in enumerate(colours):  # train.adapt rehearses on 6 other videos per step
+        write_square_video(others / f"v{i}", 30, colour, 5 * i)
+    (others / "manifest.json").write_text(json.dumps([{"id": f"v{i}"} for i in range(len(colours))]))
+    out = tmp_path / "adapted.safetensors"
+
+    result = run("adapt", "--reference", tmp_path / "reference", "--model", MODEL, "--out", out, "--steps", 2,
+                 "--data", others, "--threads", 1, "--quiet")
+    parameters = parameter_count(MODEL)
+    assert result.stdout == f"adapted model {out} ({parameters} parameters, loads in the runtime)\n"
+    assert result.stderr == ""  # --quiet holds back train.adapt's output when it succeeds
+    assert safetensors_header(out).keys() == safetensors_header(MODEL).keys()
+    assert out.read_bytes() != MODEL.read_bytes()
+    assert parameter_count(out) == parameters
+
+
+def test_adapt_usage_and_setup_errors(tmp_path, videos):
+    out = tmp_path / "adapted.safetensors"
+    assert "--out" in run("adapt", "--reference", videos["reference"], "--model", MODEL, expect=2).stderr
+    assert "not both" in run("adapt", "--reference", videos["reference"], "--out", out, "--steps", 1,
+                             "--minutes", 1, expect=2).stderr
+    assert "--minutes needs a number > 0" in run("adapt", "--reference", videos["reference"], "--out", out,
+                                                 "--minutes", 0, expect=2).stderr
+    missing = tmp_path / "no_such_folder" / "adapted.safetensors"
+    assert "its folder does not exist" in run("adapt", "--reference", videos["reference"], "--model", MODEL,
+                                              "--out", missing, expect=1).stderr
+    environment = {**os.environ, "RARM_TOOLS_DIR": str(tmp_path)}
+    result = subprocess.run([str(RARM), "adapt", "--reference", str(videos["reference"]), "--model",
+                             str(MODEL), "--out", str(out)],
+                            capture_output=True, text=True, env=environment, timeout=60)
+    assert result.returncode == 1 and "set RARM_TOOLS_DIR" in result.stderr
+    assert not out.exists()

@@ -143,6 +143,9 @@ def main() -> None:
     data = args.data or [(ROOT.parent / "shared/data/videos", 1.0)] + (
         [(ROOT / "runs/play", 1.0)] if (ROOT / "runs/play/manifest.json").exists() else [])
     pool = [v for folder, _ in data for v in load_videos(folder, min_frames(cfg, sampler_cfg))]
+    if not pool:
+        raise SystemExit(f"no other videos of {min_frames(cfg, sampler_cfg)}+ frames in "
+                         f"{', '.join(str(f) for f, _ in data)}: adaptation needs them as negatives")
     chosen = rng.choice(len(pool), size=min(args.others, len(pool)), replace=False)
     others = [cache_video(model, pool[i]["frames"], sampler, 1) for i in tqdm(chosen, desc="encode others")]
     print(f"reference: {len(frames)} frames x {args.views} views; {len(others)} other videos; encoded in "
@@ -151,7 +154,8 @@ def main() -> None:
     before = localisation_error(model, reference, cfg.frame_stride)
     trainable = [p for p in model.parameters() if p.requires_grad]
     optimiser = torch.optim.AdamW(trainable, lr=args.lr, weight_decay=0.05)
-    groups = [0] * args.anchors + list(range(1, args.rehearsal + 1))
+    rehearsal_anchors = min(args.rehearsal, len(others))
+    groups = [0] * args.anchors + list(range(1, rehearsal_anchors + 1))
     step, start = 0, time.time()
     bar = tqdm(total=args.steps or None, unit="step", desc="adapt")
     while True:
@@ -166,7 +170,7 @@ def main() -> None:
             total = step + int((args.minutes * 60 - elapsed) / (elapsed / step)) if step >= 5 else 10 ** 9
         for group in optimiser.param_groups:
             group["lr"] = learning_rate(step, total, args.lr, warmup=10)
-        rehearsal = [others[i] for i in rng.choice(len(others), size=args.rehearsal, replace=False)]
+        rehearsal = [others[i] for i in rng.choice(len(others), size=rehearsal_anchors, replace=False)]
         tokens = batch_tokens([reference] * args.anchors + rehearsal, sampler, rng)
         loss, accuracy = snn_loss_on_clips(model, model.encode_clips(tokens), roles, groups=groups)
         optimiser.zero_grad(set_to_none=True)

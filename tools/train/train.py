@@ -57,6 +57,17 @@ class BatchStream(torch.utils.data.IterableDataset):
             yield torch.from_numpy(sampler.batch(batch_videos))
 
 
+def initial_model(cfg: ModelConfig, seed: int) -> RarmModel:
+    """The weights training starts from: the untrained baseline is exactly this model."""
+    torch.manual_seed(seed)
+    model = RarmModel(cfg)
+    with torch.no_grad():  # from scratch, blocks must start contributing (DINOv3's 1e-5 is for fine-tuning)
+        for name, p in model.named_parameters():
+            if name.endswith("lambda1"):
+                p.fill_(0.1)
+    return model
+
+
 def learning_rate(step: int, total: int, peak: float, warmup: int) -> float:
     if step < warmup:
         return peak * (step + 1) / warmup
@@ -107,7 +118,7 @@ def main() -> None:
                         help="DIR[:WEIGHT]: a folder with manifest.json and frame folders (repeatable); each "
                              "video of a batch comes from a folder drawn with probability ∝ WEIGHT (default "
                              "1); default: the shared real videos only")
-    parser.add_argument("--out", type=pathlib.Path, required=True)
+    parser.add_argument("--out", type=pathlib.Path)
     parser.add_argument("--minutes", type=float, default=90.0, help="wall-clock budget of the schedule")
     parser.add_argument("--steps", type=int, default=0, help="fixed step count instead of --minutes")
     parser.add_argument("--batch-videos", type=int, default=8)
@@ -118,10 +129,16 @@ def main() -> None:
     parser.add_argument("--threads", type=int, default=2)
     parser.add_argument("--save-every", type=int, default=50)
     parser.add_argument("--resume", action="store_true")
+    parser.add_argument("--export-untrained", type=pathlib.Path, metavar="PATH",
+                        help="only write the initial weights of --seed to PATH (no data, no training)")
     args = parser.parse_args()
     from tqdm import tqdm
 
-    torch.manual_seed(args.seed)
+    if args.export_untrained:
+        checkpoint.export(initial_model(TINY, args.seed), args.export_untrained)
+        return
+    if args.out is None:
+        parser.error("--out is required (except with --export-untrained)")
     torch.set_num_threads(args.threads)
     device = torch.device("cuda" if torch.cuda.is_available() else "cpu")
     args.out.mkdir(parents=True, exist_ok=True)
@@ -132,11 +149,7 @@ def main() -> None:
     weights = [weight for _, weight in data]
     roles = clip_roles(sampler_cfg)
 
-    model = RarmModel(cfg)
-    with torch.no_grad():  # from scratch, blocks must start contributing (DINOv3's 1e-5 is for fine-tuning)
-        for name, p in model.named_parameters():
-            if name.endswith("lambda1"):
-                p.fill_(0.1)
+    model = initial_model(cfg, args.seed)
     model.to(device)
     optimiser = torch.optim.AdamW(model.parameters(), lr=args.lr, weight_decay=args.weight_decay)
     ckpt_path, log_path = args.out / "checkpoint.pt", args.out / "loss.csv"
