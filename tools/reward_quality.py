@@ -1,0 +1,246 @@
+#!/usr/bin/env python3
+# SPDX-License-Identifier: Apache-2.0
+"""Produces docs/reward-quality.md: every number on that page comes from this one command.
+
+  /usr/bin/python3 tools/reward_quality.py [--build build] [--model models/rarm-tiny.safetensors]
+
+Steps (all outputs under runs/reward-quality/, the page and its plots under docs/):
+  1. the benchmark set (rarm-sim benchmark) unless runs/benchmark/manifest.json exists;
+  2. the untrained network: the shipped training run's initial weights (train.train --export-untrained);
+  3. `rarm eval` of the shipped model with the pixel baseline and the untrained network, every reward mode,
+     the reward-hacking probes, the full benchmark set;
+  4. `rarm adapt` of the shipped model to each task's reference, and `rarm eval` of each adapted model on
+     its task;
+  5. `rarm eval` under every perturbation on a fixed subset (first 3 successes and failures of each task);
+  6. the page.
+Every comparator runs through the same gate with the shipped model's default slack (in spread units).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import pathlib
+import shutil
+import subprocess
+import sys
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "tools"))
+from rarm_ref import checkpoint, safetensors_io  # noqa: E402
+
+MODES = ["binary", "delta", "ungated", "similarity"]
+METRICS = [("voc", "VOC ↑"), ("reversed_voc", "reversed VOC ↓"), ("progress_voc", "progress VOC"),
+           ("failure_success_ratio", "failure/success ↓"), ("auc", "AUC ↑")]
+TARGETS = {"voc": (">=", 0.8), "reversed_voc": ("<=", 0.0), "failure_success_ratio": ("<=", 0.5)}
+
+
+def run(command: list, **kwargs) -> None:
+    print("+", " ".join(str(c) for c in command), file=sys.stderr, flush=True)
+    subprocess.run([str(c) for c in command], check=True, **kwargs)
+
+
+def model_slack(path: pathlib.Path) -> tuple[float, str]:
+    config = json.loads(safetensors_io.read(path)[1][checkpoint.CONFIG_KEY])
+    return float(config["gate_slack"]), config["gate_slack_unit"]
+
+
+def benchmark_sets(manifest: pathlib.Path) -> dict[str, dict]:
+    """task → {"reference": path, "success": [paths], "failure": [paths]} (absolute paths)."""
+    data = json.loads(manifest.read_text())
+    sets: dict[str, dict] = {}
+    for episode in data["episodes"]:
+        path = str((manifest.parent / (episode.get("video") or episode["frames_dir"])).resolve())
+        entry = sets.setdefault(episode["task"], {"reference": None, "success": [], "failure": []})
+        if episode["role"] == "reference":
+            entry["reference"] = path
+        else:
+            entry[episode["role"]].append(path)
+    return sets
+
+
+def subset_manifest(manifest: pathlib.Path, out: pathlib.Path, per_role: int) -> pathlib.Path:
+    data = json.loads(manifest.read_text())
+    kept, counts = [], {}
+    for episode in data["episodes"]:
+        key = (episode["task"], episode["role"])
+        counts[key] = counts.get(key, 0) + 1
+        if episode["role"] == "reference" or counts[key] <= per_role:
+            episode = dict(episode)
+            for field in ("video", "frames_dir"):
+                if field in episode:
+                    episode[field] = str((manifest.parent / episode[field]).resolve())
+            kept.append(episode)
+    out.write_text(json.dumps({**data, "episodes": kept}, indent=1))
+    return out
+
+
+def fmt(value) -> str:
+    return "—" if value is None else f"{value:.2f}"
+
+
+def rows_for(results: list[dict], mode: str, task: str | None = None) -> list[dict]:
+    return [r for r in results if (task is None or r["task"] == task) and mode in r["modes"]]
+
+
+def table(rows: list[tuple[str, str, dict]]) -> list[str]:
+    lines = ["| task | comparator | " + " | ".join(h for _, h in METRICS) + " | success reward | failure reward |",
+             "|---|---|" + "---|" * (len(METRICS) + 2)]
+    for task, comparator, m in rows:
+        lines.append(f"| {task} | {comparator} | " + " | ".join(fmt(m.get(k)) for k, _ in METRICS)
+                     + f" | {fmt(m.get('success_reward'))} | {fmt(m.get('failure_reward'))} |")
+    return lines
+
+
+def mean_metrics(entries: list[dict]) -> dict:
+    """Mean over tasks of each metric, skipping undefined (null) entries, as rarm eval's "mean" rows."""
+    out = {}
+    for key in entries[0]:
+        values = [e[key] for e in entries if e.get(key) is not None]
+        out[key] = sum(values) / len(values) if values else None
+    return out
+
+
+def verdict(m: dict, pixels: dict) -> list[str]:
+    lines = []
+    for key, (op, target) in TARGETS.items():
+        value = m.get(key)
+        ok = value is not None and (value >= target if op == ">=" else value <= target)
+        lines.append(f"- {key.replace('_', ' ')} {fmt(value)} (target {op} {target}): {'met' if ok else 'missed'}")
+    better = []
+    for key, _ in METRICS:
+        if key == "progress_voc" or m.get(key) is None or pixels.get(key) is None:
+            continue
+        lower_is_better = key in ("reversed_voc", "failure_success_ratio")
+        better.append((key, m[key] < pixels[key] if lower_is_better else m[key] > pixels[key]))
+    beaten = [k for k, b in better if b]
+    lines.append(f"- beats the pixel baseline on {len(beaten)} of {len(better)} mean metrics"
+                 + (f" ({', '.join(beaten)})" if beaten else ""))
+    return lines
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--build", type=pathlib.Path, default=ROOT / "build")
+    parser.add_argument("--model", type=pathlib.Path, default=ROOT / "models/rarm-tiny.safetensors")
+    parser.add_argument("--adapt-minutes", type=float, default=1.5)
+    parser.add_argument("--score-every", type=int, default=5)
+    parser.add_argument("--window-step", type=int, default=4)
+    parser.add_argument("--threads", type=int, default=2)
+    parser.add_argument("--skip-done", action="store_true", help="reuse outputs of an interrupted run")
+    args = parser.parse_args()
+    rarm, sim = args.build / "cli/rarm", args.build / "sim/rarm-sim"
+    work = ROOT / "runs/reward-quality"
+    docs = ROOT / "docs/reward-quality"
+    work.mkdir(parents=True, exist_ok=True)
+    docs.mkdir(parents=True, exist_ok=True)
+    model = args.model.resolve()
+    name = model.name.removesuffix(".safetensors")
+
+    manifest = ROOT / "runs/benchmark/manifest.json"
+    if not manifest.exists():
+        run([sim, "benchmark", "--assets", ROOT.parent / "shared/data/metaworld/assets", "--out", manifest.parent])
+    untrained = work / f"{name}-untrained.safetensors"
+    if not untrained.exists():
+        run([sys.executable, "-m", "train.train", "--export-untrained", untrained, "--seed", "0"], cwd=ROOT / "tools")
+    slack, unit = model_slack(model)
+    common = ["--score-every", args.score_every, "--window-step", args.window_step, "--slack", slack,
+              "--slack-unit", unit, "--threads", args.threads, "--quiet"]
+
+    clean = work / "clean.json"
+    if not (args.skip_done and clean.exists()):
+        run([rarm, "eval", "--benchmark", manifest, "--model", model, "--baselines", f"pixels,{untrained}",
+             "--modes", ",".join(MODES), "--json", clean, "--out", work / "clean.md", "--plots", work / "plots",
+             *common])
+
+    sets = benchmark_sets(manifest)
+    adapted_results = []
+    for task, s in sets.items():
+        adapted = work / f"{name}-adapted-{task}.safetensors"
+        report = work / f"adapted-{task}.json"
+        if not (args.skip_done and report.exists()):
+            run([rarm, "adapt", "--reference", s["reference"], "--model", model, "--out", adapted,
+                 "--minutes", args.adapt_minutes, "--threads", args.threads, "--quiet"])
+            run([rarm, "eval", "--reference", s["reference"], "--task", task, "--model", adapted,
+                 "--successes", ",".join(s["success"]), "--failures", ",".join(s["failure"]),
+                 "--baselines", "none", "--modes", ",".join(MODES), "--json", report,
+                 "--plots", work / "plots", *common])
+        for r in json.loads(report.read_text())["tasks"]:
+            if r["task"] != "mean":
+                adapted_results.append({**r, "comparator": f"{name} + adapt"})
+
+    perturbed = work / "perturbed.json"
+    if not (args.skip_done and perturbed.exists()):
+        subset = subset_manifest(manifest, work / "subset-manifest.json", 3)
+        run([rarm, "eval", "--benchmark", subset, "--model", model, "--baselines", "pixels", "--perturb", "all",
+             "--modes", "binary", "--no-audit", "--json", perturbed, *common])
+
+    write_page(json.loads(clean.read_text())["tasks"], adapted_results, json.loads(perturbed.read_text())["tasks"],
+               name, slack, unit, args, work, docs)
+
+
+def write_page(clean: list[dict], adapted: list[dict], perturbed: list[dict], name: str, slack: float, unit: str,
+               args, work: pathlib.Path, docs: pathlib.Path) -> None:
+    tasks = [r["task"] for r in clean if r["task"] != "mean" and r["comparator"] == name]
+    comparators = list(dict.fromkeys(r["comparator"] for r in clean))
+    order = [c for c in comparators if c == "pixels"] + [c for c in comparators if c.endswith("untrained")] + [name]
+    everything = [r for r in clean if r["task"] != "mean"] + adapted
+    order.append(f"{name} + adapt")
+
+    def mean_of(comparator: str, mode: str, part: str = "clean") -> dict:
+        entries = [r["modes"][mode][part] for r in everything if r["comparator"] == comparator and mode in r["modes"]]
+        return mean_metrics(entries) if entries else {}
+
+    lines = ["<!-- Generated by tools/reward_quality.py; do not edit by hand. -->", "# Reward quality", "",
+             "Produced by one command on the Meta-World benchmark set (`rarm-sim benchmark`: 4 tasks, reference "
+             "seed 1000, 10 successes and 10 failures per task, 128×128, 250 steps):", "",
+             "```sh", "/usr/bin/python3 tools/reward_quality.py --build build", "```", "",
+             f"Settings: every comparator through the same reference, gate and reward code "
+             f"(`rarm eval`), slack {slack:g} ({unit} units, the shipped model's default), one scored step in "
+             f"{args.score_every}, reference clips every {args.window_step} frames. Comparators: `pixels` "
+             f"(24×24 normalised frames + frame differences, no learning), `{name}-untrained` (the training run's "
+             f"initial weights), `{name}` (the shipped default), `{name} + adapt` (`rarm adapt` on each task's "
+             f"reference for {args.adapt_minutes:g} min, then scored on that task).", "",
+             "VOC is the Spearman correlation with time of the matched reference clip's progress at the steps the "
+             "gate accepts; reversed VOC the same on the successes played backwards; progress VOC that of the "
+             "gate's latched progress (never negative); failure/success the mean cumulative reward of failures "
+             "over that of successes; AUC separates successes from failures by final progress.", ""]
+    lines += ["## Mean over the four tasks, binary reward (the paper's)", ""]
+    lines += table([("mean", c, mean_of(c, "binary")) for c in order])
+    lines += ["", f"Against the targets (issue 7), `{name}`:"]
+    lines += verdict(mean_of(name, "binary"), mean_of("pixels", "binary"))
+    lines += ["", f"`{name} + adapt`:"]
+    lines += verdict(mean_of(f"{name} + adapt", "binary"), mean_of("pixels", "binary"))
+    for mode in MODES:
+        lines += ["", f"## Reward mode `{mode}`", ""]
+        rows = [(t, c, r["modes"][mode]["clean"]) for t in tasks for c in order for r in everything
+                if r["task"] == t and r["comparator"] == c and mode in r["modes"]]
+        rows += [("mean", c, mean_of(c, mode)) for c in order]
+        lines += table(rows)
+    lines += ["", "## Reward-hacking probes (binary; reward relative to the mean success reward)", "",
+              "| task | comparator | frozen ↓ | shuffled ↓ | reversed reference ↓ | other task ↓ |", "|---|---|---|---|---|---|"]
+    for r in everything:
+        if "binary" in r["modes"] and r["modes"]["binary"].get("audit"):
+            a = r["modes"]["binary"]["audit"]
+            lines.append(f"| {r['task']} | {r['comparator']} | {fmt(a['frozen'])} | {fmt(a['shuffled'])} | "
+                         f"{fmt(a['reversed_reference'])} | {fmt(a['other_task'])} |")
+    lines += ["", "## Perturbed rollouts (binary; first 3 successes and 3 failures of each task; mean over tasks)",
+              "", "| perturbation | comparator | " + " | ".join(h for _, h in METRICS) + " |",
+              "|---|---|" + "---|" * len(METRICS)]
+    for p in next(r for r in perturbed if r["task"] == "mean")["modes"]["binary"]["perturbed"]:
+        for r in perturbed:
+            if r["task"] == "mean":
+                m = r["modes"]["binary"]["perturbed"][p]
+                lines.append(f"| {p} | {r['comparator']} | " + " | ".join(fmt(m.get(k)) for k, _ in METRICS) + " |")
+    lines += ["", "## Cumulative binary reward, successes vs failures", ""]
+    for t in tasks:
+        for c in ("pixels", name):
+            plot = work / "plots" / f"{t}_{c}_binary.png"
+            if plot.exists():
+                shutil.copy(plot, docs / plot.name)
+                lines.append(f"![{t}, {c}](reward-quality/{plot.name})")
+    (docs.parent / "reward-quality.md").write_text("\n".join(lines) + "\n")
+    print(f"wrote {docs.parent / 'reward-quality.md'}", file=sys.stderr)
+
+
+if __name__ == "__main__":
+    main()
