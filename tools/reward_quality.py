@@ -124,33 +124,40 @@ def main() -> None:
     parser.add_argument("--model", type=pathlib.Path, default=ROOT / "models/rarm-tiny.safetensors")
     parser.add_argument("--adapt-minutes", type=float, default=1.5)
     parser.add_argument("--score-every", type=int, default=5)
+    parser.add_argument("--perturb-score-every", type=int, default=10,
+                        help="scored step spacing of the perturbation runs (7 perturbations: kept cheaper)")
     parser.add_argument("--window-step", type=int, default=4)
     parser.add_argument("--threads", type=int, default=2)
     parser.add_argument("--skip-done", action="store_true", help="reuse outputs of an interrupted run")
+    parser.add_argument("--benchmark", type=pathlib.Path, default=ROOT / "runs/benchmark/manifest.json",
+                        help="the benchmark manifest (rendered there if missing)")
+    parser.add_argument("--work", type=pathlib.Path, default=ROOT / "runs/reward-quality")
+    parser.add_argument("--page", type=pathlib.Path, default=ROOT / "docs/reward-quality.md")
     args = parser.parse_args()
     rarm, sim = args.build / "cli/rarm", args.build / "sim/rarm-sim"
-    work = ROOT / "runs/reward-quality"
-    docs = ROOT / "docs/reward-quality"
+    work = args.work.resolve()
+    docs = args.page.resolve().with_suffix("")
     work.mkdir(parents=True, exist_ok=True)
     docs.mkdir(parents=True, exist_ok=True)
     model = args.model.resolve()
     name = model.name.removesuffix(".safetensors")
 
-    manifest = ROOT / "runs/benchmark/manifest.json"
+    manifest = args.benchmark.resolve()
     if not manifest.exists():
         run([sim, "benchmark", "--assets", ROOT.parent / "shared/data/metaworld/assets", "--out", manifest.parent])
     untrained = work / f"{name}-untrained.safetensors"
     if not untrained.exists():
         run([sys.executable, "-m", "train.train", "--export-untrained", untrained, "--seed", "0"], cwd=ROOT / "tools")
     slack, unit = model_slack(model)
-    common = ["--score-every", args.score_every, "--window-step", args.window_step, "--slack", slack,
-              "--slack-unit", unit, "--threads", args.threads, "--quiet"]
+    common = ["--window-step", args.window_step, "--slack", slack, "--slack-unit", unit, "--threads",
+              args.threads, "--quiet"]
+    clean_every = ["--score-every", args.score_every]
 
     clean = work / "clean.json"
     if not (args.skip_done and clean.exists()):
         run([rarm, "eval", "--benchmark", manifest, "--model", model, "--baselines", f"pixels,{untrained}",
              "--modes", ",".join(MODES), "--json", clean, "--out", work / "clean.md", "--plots", work / "plots",
-             *common])
+             *clean_every, *common])
 
     sets = benchmark_sets(manifest)
     adapted_results = []
@@ -163,7 +170,7 @@ def main() -> None:
             run([rarm, "eval", "--reference", s["reference"], "--task", task, "--model", adapted,
                  "--successes", ",".join(s["success"]), "--failures", ",".join(s["failure"]),
                  "--baselines", "none", "--modes", ",".join(MODES), "--json", report,
-                 "--plots", work / "plots", *common])
+                 "--plots", work / "plots", *clean_every, *common])
         for r in json.loads(report.read_text())["tasks"]:
             if r["task"] != "mean":
                 adapted_results.append({**r, "comparator": f"{name} + adapt"})
@@ -172,7 +179,8 @@ def main() -> None:
     if not (args.skip_done and perturbed.exists()):
         subset = subset_manifest(manifest, work / "subset-manifest.json", 3)
         run([rarm, "eval", "--benchmark", subset, "--model", model, "--baselines", "pixels", "--perturb", "all",
-             "--modes", "binary", "--no-audit", "--json", perturbed, *common])
+             "--modes", "binary", "--no-audit", "--json", perturbed, "--score-every", args.perturb_score_every,
+             *common])
 
     write_page(json.loads(clean.read_text())["tasks"], adapted_results, json.loads(perturbed.read_text())["tasks"],
                name, slack, unit, args, work, docs)
@@ -223,7 +231,8 @@ def write_page(clean: list[dict], adapted: list[dict], perturbed: list[dict], na
             a = r["modes"]["binary"]["audit"]
             lines.append(f"| {r['task']} | {r['comparator']} | {fmt(a['frozen'])} | {fmt(a['shuffled'])} | "
                          f"{fmt(a['reversed_reference'])} | {fmt(a['other_task'])} |")
-    lines += ["", "## Perturbed rollouts (binary; first 3 successes and 3 failures of each task; mean over tasks)",
+    lines += ["", f"## Perturbed rollouts (binary; first 3 successes and 3 failures of each task, one scored step in "
+              f"{args.perturb_score_every}; mean over tasks)",
               "", "| perturbation | comparator | " + " | ".join(h for _, h in METRICS) + " |",
               "|---|---|" + "---|" * len(METRICS)]
     for p in next(r for r in perturbed if r["task"] == "mean")["modes"]["binary"]["perturbed"]:
@@ -237,9 +246,10 @@ def write_page(clean: list[dict], adapted: list[dict], perturbed: list[dict], na
             plot = work / "plots" / f"{t}_{c}_binary.png"
             if plot.exists():
                 shutil.copy(plot, docs / plot.name)
-                lines.append(f"![{t}, {c}](reward-quality/{plot.name})")
-    (docs.parent / "reward-quality.md").write_text("\n".join(lines) + "\n")
-    print(f"wrote {docs.parent / 'reward-quality.md'}", file=sys.stderr)
+                lines.append(f"![{t}, {c}]({docs.name}/{plot.name})")
+    page = docs.with_suffix(".md")
+    page.write_text("\n".join(lines) + "\n")
+    print(f"wrote {page}", file=sys.stderr)
 
 
 if __name__ == "__main__":
