@@ -1,12 +1,14 @@
 #!/usr/bin/env bash
 # SPDX-License-Identifier: Apache-2.0
 # Retrains the shipped default model from scratch: renders the play clips (rarm-sim play), trains on them
-# together with the shared real videos, and copies the export to models/rarm-tiny.safetensors.
+# together with the shared real videos, chooses the gate's default slack on held-out play clips, and copies
+# the result to models/rarm-tiny.safetensors.
 #
 #   bash tools/retrain_rarm_tiny.sh [BUILD_DIR (build)] [MINUTES (85)]
 #
 # Needs a build with the simulation layer (rarm-sim) and $RARM_METAWORLD_ASSETS or ../shared's assets.
-# Outputs go to runs/play and runs/rarm-tiny (git-ignored). On a GPU machine the training uses CUDA.
+# Outputs go to runs/play, runs/play-heldout and runs/rarm-tiny (git-ignored). On a GPU machine the
+# training uses CUDA.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 build=${1:-build}
@@ -14,13 +16,19 @@ minutes=${2:-85}
 assets=${RARM_METAWORLD_ASSETS:-../shared/data/metaworld/assets}
 videos=$(cd ../shared/data/videos && pwd)
 
-# Play clips: seeds 7000000+ on scenes that no benchmark task uses (sim/src/play.cpp).
+# Play clips on scenes that no benchmark task uses (sim/src/play.cpp): seeds 7000000+ for training,
+# 7900000+ held out for choosing the slack.
 if [[ ! -f runs/play/manifest.json ]]; then
   "$build/sim/rarm-sim" play --assets "$assets" --out runs/play --clips 818 --frames 64 --seed 7000000 --jobs 2
 fi
-# OpenBLAS tuning variables of this workplace slow torch down; they are dropped for this command only.
+if [[ ! -f runs/play-heldout/manifest.json ]]; then
+  "$build/sim/rarm-sim" play --assets "$assets" --out runs/play-heldout --clips 40 --frames 64 --seed 7900000 --jobs 2
+fi
+# OpenBLAS tuning variables of this workplace slow torch down; they are dropped for these commands only.
 (cd tools && env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE /usr/bin/python3 -m train.train \
   --out ../runs/rarm-tiny --minutes "$minutes" --seed 0 \
   --data "$videos:0.3" --data ../runs/play:0.7)
 cp runs/rarm-tiny/model.safetensors models/rarm-tiny.safetensors
-echo "models/rarm-tiny.safetensors <- runs/rarm-tiny/model.safetensors"
+(cd tools && env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE /usr/bin/python3 -m train.choose_slack \
+  --model ../models/rarm-tiny.safetensors --data ../runs/play-heldout --write)
+echo "models/rarm-tiny.safetensors <- runs/rarm-tiny/model.safetensors, slack chosen on runs/play-heldout"
