@@ -33,7 +33,7 @@ from rarm_ref.preprocess import preprocess  # noqa: E402
 from train.loss import snn_loss_on_clips  # noqa: E402
 from train.sampler import ClipSampler, SamplerConfig, clip_roles, min_frames  # noqa: E402
 from train.train import learning_rate, parse_source  # noqa: E402
-from train.videos import load_videos  # noqa: E402
+from train.videos import load_videos, video_ids  # noqa: E402
 
 ROOT = TOOLS.parent
 
@@ -142,11 +142,20 @@ def main() -> None:
     reference = cache_video(model, frames, sampler, args.views)
     data = args.data or [(ROOT.parent / "shared/data/videos", 1.0)] + (
         [(ROOT / "runs/play", 1.0)] if (ROOT / "runs/play/manifest.json").exists() else [])
-    pool = [v for folder, _ in data for v in load_videos(folder, min_frames(cfg, sampler_cfg))]
+    # Only the drawn videos are decoded: the play set alone is tens of thousands of frames.
+    candidates = [(folder, i) for folder, _ in data for i in video_ids(folder)]
+    order = rng.permutation(len(candidates))
+    pool = []
+    for start in range(0, len(order), args.others):
+        if len(pool) >= args.others:
+            break
+        for folder, _ in data:
+            ids = {candidates[k][1] for k in order[start:start + args.others] if candidates[k][0] == folder}
+            pool += load_videos(folder, min_frames(cfg, sampler_cfg), ids=ids) if ids else []
     if not pool:
         raise SystemExit(f"no other videos of {min_frames(cfg, sampler_cfg)}+ frames in "
                          f"{', '.join(str(f) for f, _ in data)}: adaptation needs them as negatives")
-    chosen = rng.choice(len(pool), size=min(args.others, len(pool)), replace=False)
+    chosen = range(min(args.others, len(pool)))
     others = [cache_video(model, pool[i]["frames"], sampler, 1) for i in tqdm(chosen, desc="encode others")]
     print(f"reference: {len(frames)} frames x {args.views} views; {len(others)} other videos; encoded in "
           f"{time.time() - started:.0f} s", file=sys.stderr)
