@@ -127,6 +127,7 @@ def main() -> None:
     parser.add_argument("--perturb-score-every", type=int, default=10,
                         help="scored step spacing of the perturbation runs (7 perturbations: kept cheaper)")
     parser.add_argument("--window-step", type=int, default=4)
+    parser.add_argument("--no-perturb", action="store_true", help="skip the perturbation runs")
     parser.add_argument("--threads", type=int, default=2)
     parser.add_argument("--skip-done", action="store_true", help="reuse outputs of an interrupted run")
     parser.add_argument("--benchmark", type=pathlib.Path, default=ROOT / "runs/benchmark/manifest.json",
@@ -176,14 +177,15 @@ def main() -> None:
                 adapted_results.append({**r, "comparator": f"{name} + adapt"})
 
     perturbed = work / "perturbed.json"
-    if not (args.skip_done and perturbed.exists()):
+    if not args.no_perturb and not (args.skip_done and perturbed.exists()):
         subset = subset_manifest(manifest, work / "subset-manifest.json", 3)
         run([rarm, "eval", "--benchmark", subset, "--model", model, "--baselines", "pixels", "--perturb", "all",
              "--modes", "binary", "--no-audit", "--json", perturbed, "--score-every", args.perturb_score_every,
              *common])
 
-    write_page(json.loads(clean.read_text())["tasks"], adapted_results, json.loads(perturbed.read_text())["tasks"],
-               name, slack, unit, args, work, docs)
+    write_page(json.loads(clean.read_text())["tasks"], adapted_results,
+               [] if args.no_perturb else json.loads(perturbed.read_text())["tasks"], name, slack, unit, args, work,
+               docs)
 
 
 def write_page(clean: list[dict], adapted: list[dict], perturbed: list[dict], name: str, slack: float, unit: str,
@@ -218,6 +220,15 @@ def write_page(clean: list[dict], adapted: list[dict], perturbed: list[dict], na
     lines += verdict(mean_of(name, "binary"), mean_of("pixels", "binary"))
     lines += ["", f"`{name} + adapt`:"]
     lines += verdict(mean_of(f"{name} + adapt", "binary"), mean_of("pixels", "binary"))
+    pixels_binary, pixels_ungated = mean_of("pixels", "binary"), mean_of("pixels", "ungated")
+    if not pixels_binary.get("success_reward"):
+        lines += ["", "Caveat: at this slack the pixel baseline's gate rejects every step, so its binary rows are "
+                  "degenerate and \"beats the pixel baseline\" above means little. Without the gate (`ungated`) the "
+                  f"pixel baseline reaches VOC {fmt(pixels_ungated.get('voc'))}, reversed VOC "
+                  f"{fmt(pixels_ungated.get('reversed_voc'))}, failure/success "
+                  f"{fmt(pixels_ungated.get('failure_success_ratio'))}, against {fmt(mean_of(name, 'ungated').get('voc'))}, "
+                  f"{fmt(mean_of(name, 'ungated').get('reversed_voc'))}, "
+                  f"{fmt(mean_of(name, 'ungated').get('failure_success_ratio'))} for `{name}`."]
     for mode in MODES:
         lines += ["", f"## Reward mode `{mode}`", ""]
         rows = [(t, c, r["modes"][mode]["clean"]) for t in tasks for c in order for r in everything
@@ -235,7 +246,9 @@ def write_page(clean: list[dict], adapted: list[dict], perturbed: list[dict], na
               f"{args.perturb_score_every}; mean over tasks)",
               "", "| perturbation | comparator | " + " | ".join(h for _, h in METRICS) + " |",
               "|---|---|" + "---|" * len(METRICS)]
-    for p in next(r for r in perturbed if r["task"] == "mean")["modes"]["binary"]["perturbed"]:
+    if not perturbed:
+        lines.append("| not measured in this run (`--no-perturb`) | | " + " | " * len(METRICS))
+    for p in perturbed and next(r for r in perturbed if r["task"] == "mean")["modes"]["binary"]["perturbed"]:
         for r in perturbed:
             if r["task"] == "mean":
                 m = r["modes"]["binary"]["perturbed"][p]
