@@ -246,13 +246,13 @@ def write_page(clean: list[dict], adapted: list[dict], perturbed: list[dict], na
               f"{args.perturb_score_every}; mean over tasks)",
               "", "| perturbation | comparator | " + " | ".join(h for _, h in METRICS) + " |",
               "|---|---|" + "---|" * len(METRICS)]
-    if not perturbed:
+    means = [r for r in perturbed if r["task"] == "mean"]
+    if not means:
         lines.append("| not measured in this run (`--no-perturb`) | | " + " | " * len(METRICS))
-    for p in perturbed and next(r for r in perturbed if r["task"] == "mean")["modes"]["binary"]["perturbed"]:
-        for r in perturbed:
-            if r["task"] == "mean":
-                m = r["modes"]["binary"]["perturbed"][p]
-                lines.append(f"| {p} | {r['comparator']} | " + " | ".join(fmt(m.get(k)) for k, _ in METRICS) + " |")
+    for p in (means[0]["modes"]["binary"]["perturbed"] if means else []):
+        for r in means:
+            m = r["modes"]["binary"]["perturbed"][p]
+            lines.append(f"| {p} | {r['comparator']} | " + " | ".join(fmt(m.get(k)) for k, _ in METRICS) + " |")
     lines += ["", "## Cumulative binary reward, successes vs failures", ""]
     for t in tasks:
         for c in ("pixels", name):
