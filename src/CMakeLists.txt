@@ -1,5 +1,33 @@
 # SPDX-License-Identifier: Apache-2.0
+# The kernels, compiled once per instruction set (src/kernels/kernel_set.h); dispatch.cpp picks one at
+# run time. Every x86-64 build carries all three sets, whatever CPU it is built on.
+set(RARM_KERNEL_SETS generic)
+set(RARM_KERNEL_FLAGS_generic "")
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")
+  list(APPEND RARM_KERNEL_SETS avx2 avx512)
+  set(RARM_KERNEL_FLAGS_avx2 -mavx2 -mfma -mf16c)
+  set(RARM_KERNEL_FLAGS_avx512 -mavx512f -mavx512bw -mavx512dq -mavx512vl -mavx2 -mfma -mf16c)
+endif()
+set(RARM_KERNEL_OBJECTS)
+foreach(set ${RARM_KERNEL_SETS})
+  add_library(rarm_kernels_${set} OBJECT kernels/isa_kernels.cpp)
+  rarm_set_warnings(rarm_kernels_${set})
+  target_include_directories(rarm_kernels_${set} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_compile_definitions(rarm_kernels_${set} PRIVATE RARM_ISA_NS=${set} RARM_EIGEN_NS=Eigen_${set}
+                             EIGEN_DONT_PARALLELIZE)
+  target_compile_options(rarm_kernels_${set} PRIVATE ${RARM_KERNEL_FLAGS_${set}})
+  if(set STREQUAL "avx512" AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+    # GCC 12 reports its own avx512fintrin.h masks as maybe-uninitialized when Eigen's packets inline.
+    target_compile_options(rarm_kernels_${set} PRIVATE -Wno-maybe-uninitialized)
+  endif()
+  target_link_libraries(rarm_kernels_${set} PRIVATE Eigen3::Eigen)
+  list(APPEND RARM_KERNEL_OBJECTS $<TARGET_OBJECTS:rarm_kernels_${set}>)
+endforeach()
+set(RARM_KERNEL_SETS ${RARM_KERNEL_SETS} PARENT_SCOPE)
+
 add_library(rarm
+  ${RARM_KERNEL_OBJECTS}
+  kernels/dispatch.cpp
   error.cpp
   util/check.cpp
   util/thread_pool.cpp
@@ -30,6 +58,9 @@ target_include_directories(rarm
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 # Eigen must not start threads of its own: rarm's ThreadPool owns all parallelism.
 target_compile_definitions(rarm PRIVATE EIGEN_DONT_PARALLELIZE)
+if("avx512" IN_LIST RARM_KERNEL_SETS)
+  target_compile_definitions(rarm PRIVATE RARM_HAVE_X86_SETS)
+endif()
 target_link_libraries(rarm
   PRIVATE Eigen3::Eigen nlohmann_json::nlohmann_json ${OpenCV_LIBS}
   PUBLIC Threads::Threads)

@@ -44,3 +44,15 @@ rarm_add_test(test_metrics LABEL unit)
 target_link_libraries(test_metrics PRIVATE rarm_eval)
 rarm_add_test(test_pixel_comparator LABEL unit)
 target_link_libraries(test_pixel_comparator PRIVATE rarm_eval)
+
+rarm_add_test(test_kernels LABEL unit)
+
+# No template compiled with a kernel set's instruction flags may be shared with the rest of the binary:
+# every weak symbol an ISA object defines must belong to that set's own namespaces.
+foreach(set ${RARM_KERNEL_SETS})
+  add_test(NAME IsaSymbols.${set}
+           COMMAND ${CMAKE_COMMAND} -DNM=${CMAKE_NM} -DSET=${set}
+                   "-DOBJECTS=$<TARGET_OBJECTS:rarm_kernels_${set}>"
+                   -P ${CMAKE_CURRENT_SOURCE_DIR}/check_isa_symbols.cmake)
+  set_tests_properties(IsaSymbols.${set} PROPERTIES LABELS unit)
+endforeach()

@@ -4,8 +4,8 @@
 #pragma once
 
 #include <cstdint>
-#include <functional>
 #include <memory>
+#include <type_traits>
 
 namespace rarm {
 
@@ -24,9 +24,21 @@ class ThreadPool {
   /// Which thread runs which i is not fixed, so callers split work into fixed pieces whose results do not
   /// depend on the thread count. The first exception a task throws is rethrown here. A call from inside a
   /// task runs serially. One `parallel_for` at a time per pool (a pool is not shared across threads).
-  void parallel_for(int64_t n, const std::function<void(int64_t)>& task);
+  /// `task` is any callable taking an int64_t; it is called through a reference, never copied, so a call
+  /// allocates nothing.
+  template <typename Task>
+  void parallel_for(int64_t n, const Task& task) {
+    run(n, TaskRef{&task, [](const void* t, int64_t i) { (*static_cast<const Task*>(t))(i); }});
+  }
 
  private:
+  struct TaskRef {
+    const void* object;
+    void (*call)(const void*, int64_t);
+    void operator()(int64_t i) const { call(object, i); }
+  };
+  void run(int64_t n, TaskRef task);
+
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };

@@ -13,10 +13,17 @@ ClipEncoder::ClipEncoder(const ModelConfig& config, const ClipEncoderWeights& we
                                 config.pooled_tokens(), config.temporal_rope_base)) {}
 
 Mat ClipEncoder::encode(const std::vector<const Mat*>& frames, ThreadPool& pool) const {
+  Mat x;
+  encode(frames, pool, x);
+  return x;
+}
+
+void ClipEncoder::encode(const std::vector<const Mat*>& frames, ThreadPool& pool, Mat& x) const {
   const int T = config_.clip_length, g2 = config_.pooled_tokens();
   RARM_CHECK(static_cast<int>(frames.size()) == T, ErrorCode::kArgument, "a clip needs ", T,
              " frames, got ", frames.size());
-  Mat tokens(T * g2, config_.encoder_dim);
+  thread_local Mat tokens, h, q, k, v, a, y;
+  tokens.resize(T * g2, config_.encoder_dim);
   for (int t = 0; t < T; ++t) {
     RARM_CHECK(frames[t]->rows() == g2 && frames[t]->cols() == config_.encoder_dim,
                ErrorCode::kShape, "clip frame ", t, " is ", frames[t]->rows(), "×", frames[t]->cols(),
@@ -25,7 +32,6 @@ Mat ClipEncoder::encode(const std::vector<const Mat*>& frames, ThreadPool& pool)
   }
   const ClipEncoderWeights& w = weights_;
   const int heads = config_.temporal_heads;
-  Mat x, h, q, k, v, a, y;
   linear(tokens, w.in_proj, x, pool);
   layer_norm(x, w.norm1, h);
   linear(h, w.q, q, pool);
@@ -35,14 +41,13 @@ Mat ClipEncoder::encode(const std::vector<const Mat*>& frames, ThreadPool& pool)
   apply_rope(k, heads, rope_, 0);
   attention(q, k, v, heads, a, pool);
   linear(a, w.o, y, pool);
-  x += y;
+  add_residual(x, y);
   layer_norm(x, w.norm2, h);
   linear(h, w.up, a, pool);
   gelu(a);
   linear(a, w.down, y, pool);
-  x += y;
+  add_residual(x, y);
   layer_norm(x, w.norm_out, x);
-  return x;
 }
 
 }  // namespace rarm

@@ -15,6 +15,8 @@ class ClipEncoder {
 
   /// T pooled frames, each [G², D], in time order → the clip representation [T·G², C].
   Mat encode(const std::vector<const Mat*>& frames, ThreadPool& pool) const;
+  /// The same into `out`; allocates nothing once `out` and this thread's scratch have the clip's size.
+  void encode(const std::vector<const Mat*>& frames, ThreadPool& pool, Mat& out) const;
 
  private:
   const ModelConfig& config_;

@@ -1,6 +1,9 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "model/comparator.h"
 
+#include <cmath>
+
+#include "kernels/kernel_set.h"
 #include "model/rope.h"
 #include "util/check.h"
 
@@ -13,15 +16,20 @@ Comparator::Comparator(const ModelConfig& config, const ComparatorWeights& weigh
                                 config.pooled_tokens(), config.temporal_rope_base)) {}
 
 QueryClip Comparator::query(const Mat& clip, ThreadPool& pool) const {
+  QueryClip out;
+  query(clip, pool, out);
+  return out;
+}
+
+void Comparator::query(const Mat& clip, ThreadPool& pool, QueryClip& out) const {
   RARM_CHECK(clip.rows() == config_.clip_tokens() && clip.cols() == config_.temporal_dim,
              ErrorCode::kShape, "query clip is ", clip.rows(), "×", clip.cols(), ", expected ",
              config_.clip_tokens(), "×", config_.temporal_dim);
-  QueryClip out{clip, Mat()};
-  Mat h;
+  out.x = clip;
+  thread_local Mat h;
   layer_norm(clip, weights_.norm_q, h);
   linear(h, weights_.q, out.q, pool);
   apply_rope(out.q, config_.comparator_heads, rope_, 0);
-  return out;
 }
 
 ReferenceClip Comparator::reference(const Mat& clip, ThreadPool& pool) const {
@@ -39,48 +47,77 @@ ReferenceClip Comparator::reference(const Mat& clip, ThreadPool& pool) const {
 
 float Comparator::score(const QueryClip& query, const ReferenceClip& ref, ThreadPool& pool,
                         PairTrace* trace) const {
-  Mat a, z, h;
+  Mat a, z, h, u;
   attention(query.q, ref.k, ref.v, config_.comparator_heads, a, pool);
   linear(a, weights_.o, z, pool);
-  z += query.x;
+  add_residual(z, query.x);
   layer_norm(z, weights_.norm_z, h);
-  Mat u;
   linear(h, weights_.down, u, pool);
   gelu(u);
-  const RowVec u_mean = u.colwise().mean();
   if (trace) {
     trace->z = z;
-    trace->u_mean = u_mean;
+    trace->u_mean = u.colwise().mean();
   }
-  return u_mean.dot(weights_.head.weight.row(0)) + weights_.head.bias(0);
+  return head(u, 0, u.rows());
 }
 
 std::vector<float> Comparator::score_all(const QueryClip& query,
                                          const std::vector<const ReferenceClip*>& refs,
                                          ThreadPool& pool) const {
-  const int64_t M = static_cast<int64_t>(refs.size()), n = query.q.rows();
+  std::vector<float> scores;
+  score_all(query, refs, pool, scores);
+  return scores;
+}
+
+void Comparator::score_all(const QueryClip& query, const std::vector<const ReferenceClip*>& refs,
+                           ThreadPool& pool, std::vector<float>& scores) const {
+  const int64_t M = static_cast<int64_t>(refs.size()), n = query.q.rows(), C = config_.temporal_dim;
   const int heads = config_.comparator_heads;
-  // Attention outputs of all pairs stacked: rows [j·n, (j+1)·n) belong to reference j.
-  Mat a(M * n, config_.temporal_dim);
-  // Pairs run in parallel; inside a task, the per-head split of attention() runs serially.
-  pool.parallel_for(M, [&](int64_t j) {
-    Mat aj;
-    attention(query.q, refs[j]->k, refs[j]->v, heads, aj, pool);
-    a.middleRows(j * n, n) = aj;
+  const int64_t head_dim = C / heads;
+  const kernels::KernelSet& kernel = kernels::active();
+  // Attention outputs of all pairs stacked: rows [j·n, (j+1)·n) belong to reference j. Each (pair, head)
+  // task writes its own block, so the result does not depend on the thread count.
+  // This thread's scratch, named through references: inside the tasks below, which run on other threads
+  // too, the thread_local names would mean those threads' own (empty) copies.
+  thread_local Mat a_scratch, z_scratch, h_scratch, u_scratch;
+  Mat &a = a_scratch, &z = z_scratch, &h = h_scratch, &u = u_scratch;
+  a.resize(M * n, C);
+  pool.parallel_for(M * heads, [&](int64_t task) {
+    const int64_t j = task / heads, c0 = (task % heads) * head_dim;
+    kernels::AttentionArgs args;
+    args.n_q = n;
+    args.n_k = refs[j]->k.rows();
+    args.head_dim = head_dim;
+    args.q = query.q.data() + c0;
+    args.ldq = C;
+    args.k = refs[j]->k.data() + c0;
+    args.ldk = C;
+    args.v = refs[j]->v.data() + c0;
+    args.ldv = C;
+    args.out = a.row(j * n).data() + c0;
+    args.ldo = C;
+    args.scale = 1.0f / std::sqrt(static_cast<float>(head_dim));
+    kernel.attention(args);
   });
   // Segmented by pair, so each score is bit-identical to score() of that pair alone.
-  Mat z, h, u;
   linear(a, weights_.o, z, pool, n);
-  for (int64_t j = 0; j < M; ++j) z.middleRows(j * n, n) += query.x;
-  layer_norm(z, weights_.norm_z, h);
+  h.resize(z.rows(), z.cols());
+  pool.parallel_for(M, [&](int64_t j) {
+    add_residual_rows(z, j * n, query.x);
+    layer_norm_rows(z, j * n, n, weights_.norm_z, h);
+  });
   linear(h, weights_.down, u, pool, n);
   gelu(u);
-  std::vector<float> scores(M);
-  for (int64_t j = 0; j < M; ++j) {
-    const RowVec u_mean = u.middleRows(j * n, n).colwise().mean();
-    scores[j] = u_mean.dot(weights_.head.weight.row(0)) + weights_.head.bias(0);
-  }
-  return scores;
+  scores.resize(M);
+  for (int64_t j = 0; j < M; ++j) scores[j] = head(u, j * n, n);
+}
+
+float Comparator::head(const Mat& u, int64_t first, int64_t rows) const {
+  // mean_rows(u)·w + b, summed row by row so that no temporary is needed.
+  const auto w = weights_.head.weight.row(0);
+  float total = 0.0f;
+  for (int64_t r = first; r < first + rows; ++r) total += u.row(r).dot(w);
+  return total / static_cast<float>(rows) + weights_.head.bias(0);
 }
 
 }  // namespace rarm

@@ -34,6 +34,8 @@ class Comparator {
   Comparator(const ModelConfig& config, const ComparatorWeights& weights);
 
   QueryClip query(const Mat& clip, ThreadPool& pool) const;
+  /// The same into `out` (no allocation once `out` has a clip's sizes).
+  void query(const Mat& clip, ThreadPool& pool, QueryClip& out) const;
   ReferenceClip reference(const Mat& clip, ThreadPool& pool) const;
   /// g for one pair.
   float score(const QueryClip& query, const ReferenceClip& ref, ThreadPool& pool,
@@ -41,11 +43,18 @@ class Comparator {
   /// g(query, refs[j]) for every j in one batch: the pairs' tails run as GEMMs over all of them.
   std::vector<float> score_all(const QueryClip& query, const std::vector<const ReferenceClip*>& refs,
                                ThreadPool& pool) const;
+  /// The same into `scores` (resized to refs.size()). Allocates nothing once `scores` and this thread's
+  /// scratch have the sizes of an earlier call with as many references.
+  void score_all(const QueryClip& query, const std::vector<const ReferenceClip*>& refs, ThreadPool& pool,
+                 std::vector<float>& scores) const;
 
  private:
   const ModelConfig& config_;
   const ComparatorWeights& weights_;
   RopeTable rope_;
+
+  // The head on rows [first, first + rows) of GELU(down(LN(z))): the pair's score.
+  float head(const Mat& u, int64_t first, int64_t rows) const;
 };
 
 }  // namespace rarm

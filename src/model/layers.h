@@ -39,8 +39,15 @@ struct RopeTable {
 void linear(const Mat& x, const Linear& layer, Mat& out, ThreadPool& pool, int64_t segment_rows = 0);
 /// Row-wise LayerNorm (biased variance), out may alias x.
 void layer_norm(const Mat& x, const LayerNorm& norm, Mat& out);
+/// LayerNorm of rows [first, first + count) of x into the same rows of out, which must have x's shape
+/// (or be x).
+void layer_norm_rows(const Mat& x, int64_t first, int64_t count, const LayerNorm& norm, Mat& out);
 /// Exact (erf) GELU in place.
 void gelu(Mat& x);
+/// x += y, or x += y ⊙ scale per column when `scale` is given (LayerScale).
+void add_residual(Mat& x, const Mat& y, const RowVec* scale = nullptr);
+/// Rows [first, first + y.rows()) of x += y.
+void add_residual_rows(Mat& x, int64_t first, const Mat& y);
 /// Applies rotate-half RoPE to every head of rows [first_row, first_row + table rows) of x, in place.
 void apply_rope(Mat& x, int heads, const RopeTable& table, int first_row);
 /// softmax(q_h·k_hᵀ/√d_h)·v_h for every head h; q [n, C], k and v [m, C] → out [n, C]. With

@@ -5,7 +5,6 @@
 #include <filesystem>
 
 #include "model/model_impl.h"
-#include "model/pooling.h"
 #include "model/preprocess.h"
 #include "util/check.h"
 
@@ -23,10 +22,13 @@ std::vector<Mat> ModelImpl::encode_frames(const std::vector<FrameView>& frames, 
                     [&](int64_t f) { preprocess_frame(frames[f], config, pixels.data() + f * plane); });
   std::vector<const float*> inputs;
   for (size_t f = 0; f < frames.size(); ++f) inputs.push_back(pixels.data() + f * plane);
-  std::vector<Mat> pooled;
-  for (const Mat& tokens : encoder.encode_batch(inputs, pool)) {
-    pooled.push_back(adaptive_avg_pool(tokens, config.grid(), config.pool_grid));
-  }
+  return encode_preprocessed(inputs, pool);
+}
+
+std::vector<Mat> ModelImpl::encode_preprocessed(const std::vector<const float*>& pixels,
+                                                ThreadPool& pool) const {
+  std::vector<Mat> pooled(pixels.size());
+  encoder.encode_pooled(pixels.data(), static_cast<int>(pixels.size()), pooled.data(), pool);
   return pooled;
 }
 

@@ -40,6 +40,8 @@ struct ModelImpl {
   /// Several frames → pooled frame tokens, encoded as one batch; each result is bit-identical to
   /// `encode_frame` of that frame.
   std::vector<Mat> encode_frames(const std::vector<FrameView>& frames, ThreadPool& pool) const;
+  /// Preprocessed frames (3·S·S floats each, see `preprocess_frame`) → pooled frame tokens, one batch.
+  std::vector<Mat> encode_preprocessed(const std::vector<const float*>& pixels, ThreadPool& pool) const;
 };
 
 }  // namespace rarm::detail

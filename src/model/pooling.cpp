@@ -3,8 +3,8 @@
 
 namespace rarm {
 
-Mat adaptive_avg_pool(const Mat& x, int grid, int G) {
-  Mat out = Mat::Zero(G * G, x.cols());
+void adaptive_avg_pool(const Eigen::Ref<const Mat, 0, Eigen::OuterStride<>>& x, int grid, int G, Mat& out) {
+  out.setZero(G * G, x.cols());
   auto begin = [&](int i) { return (i * grid) / G; };
   auto end = [&](int i) { return ((i + 1) * grid + G - 1) / G; };
   for (int cy = 0; cy < G; ++cy) {
@@ -16,6 +16,11 @@ Mat adaptive_avg_pool(const Mat& x, int grid, int G) {
       cell /= static_cast<float>((end(cy) - begin(cy)) * (end(cx) - begin(cx)));
     }
   }
+}
+
+Mat adaptive_avg_pool(const Mat& x, int grid, int G) {
+  Mat out;
+  adaptive_avg_pool(x, grid, G, out);
   return out;
 }
 

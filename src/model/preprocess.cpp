@@ -22,7 +22,7 @@ void preprocess_frame(const FrameView& frame, const ModelConfig& config, float* 
   const cv::Mat src(frame.height, frame.width, CV_8UC3, const_cast<uint8_t*>(frame.data), stride);
   const int S = config.image_size;
   const bool grows = frame.width < S || frame.height < S;
-  cv::Mat resized;
+  thread_local cv::Mat resized;  // reused: same size every frame, so no allocation after the first
   cv::resize(src, resized, cv::Size(S, S), 0, 0, grows ? cv::INTER_LINEAR : cv::INTER_AREA);
   const int red = frame.format == PixelFormat::kRGB ? 0 : 2;  // which source channel holds red
   const size_t plane = static_cast<size_t>(S) * S;

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "model/vit_encoder.h"
 
+#include "model/pooling.h"
 #include "model/rope.h"
 
 namespace rarm {
@@ -8,11 +9,12 @@ namespace rarm {
 VitEncoder::VitEncoder(const ModelConfig& config, const EncoderWeights& weights)
     : config_(config), weights_(weights), rope_(encoder_rope_table(config, config.grid(), config.grid())) {}
 
-Mat VitEncoder::embed(const float* pixels, ThreadPool& pool) const {
+void VitEncoder::embed_into(const float* pixels, Mat& tokens, int64_t first_row, ThreadPool& pool) const {
   const int S = config_.image_size, P = config_.patch_size, grid = config_.grid();
   const int prefix = config_.prefix_tokens();
   // im2col: one row per patch, ordered (channel, ky, kx) like the conv weight [D, 3, P, P].
-  Mat patches(config_.patch_count(), 3 * P * P);
+  thread_local Mat patches, embedded;
+  patches.resize(config_.patch_count(), 3 * P * P);
   for (int gy = 0; gy < grid; ++gy) {
     for (int gx = 0; gx < grid; ++gx) {
       float* row = patches.row(gy * grid + gx).data();
@@ -24,14 +26,17 @@ Mat VitEncoder::embed(const float* pixels, ThreadPool& pool) const {
       }
     }
   }
-  Mat embedded;
   linear(patches, weights_.patch_embed, embedded, pool);
-  Mat tokens(prefix + config_.patch_count(), config_.encoder_dim);
-  tokens.row(0) = weights_.cls_token;
+  tokens.row(first_row) = weights_.cls_token;
   if (config_.encoder_registers > 0) {
-    tokens.middleRows(1, config_.encoder_registers) = weights_.register_tokens;
+    tokens.middleRows(first_row + 1, config_.encoder_registers) = weights_.register_tokens;
   }
-  tokens.bottomRows(config_.patch_count()) = embedded;
+  tokens.middleRows(first_row + prefix, config_.patch_count()) = embedded;
+}
+
+Mat VitEncoder::embed(const float* pixels, ThreadPool& pool) const {
+  Mat tokens(config_.prefix_tokens() + config_.patch_count(), config_.encoder_dim);
+  embed_into(pixels, tokens, 0, pool);
   return tokens;
 }
 
@@ -39,7 +44,8 @@ void VitEncoder::run_block(int layer, Mat& x, ThreadPool& pool, int frames) cons
   const EncoderLayerWeights& w = weights_.layers[layer];
   const int heads = config_.encoder_heads, prefix = config_.prefix_tokens();
   const int64_t L = prefix + config_.patch_count();
-  Mat h, q, k, v, a, y;
+  // Every layer has the same shapes: after the first block nothing here allocates.
+  thread_local Mat h, q, k, v, a, y;
   layer_norm(x, w.norm1, h);
   linear(h, w.q, q, pool, L);
   linear(h, w.k, k, pool, L);
@@ -51,12 +57,22 @@ void VitEncoder::run_block(int layer, Mat& x, ThreadPool& pool, int frames) cons
   }
   attention(q, k, v, heads, a, pool, frames);
   linear(a, w.o, y, pool, L);
-  x += (y.array().rowwise() * w.layer_scale1.array()).matrix();
+  add_residual(x, y, &w.layer_scale1);
   layer_norm(x, w.norm2, h);
   linear(h, w.up, a, pool, L);
   gelu(a);
   linear(a, w.down, y, pool, L);
-  x += (y.array().rowwise() * w.layer_scale2.array()).matrix();
+  add_residual(x, y, &w.layer_scale2);
+}
+
+void VitEncoder::run(const float* const* pixels, int frames, Mat& tokens, ThreadPool& pool) const {
+  const int64_t L = config_.prefix_tokens() + config_.patch_count();
+  tokens.resize(frames * L, config_.encoder_dim);
+  for (int f = 0; f < frames; ++f) embed_into(pixels[f], tokens, f * L, pool);
+  for (int i = 0; i < config_.encoder_layers; ++i) run_block(i, tokens, pool, frames);
+  for (int f = 0; f < frames; ++f) {
+    layer_norm_rows(tokens, f * L + config_.prefix_tokens(), config_.patch_count(), weights_.norm, tokens);
+  }
 }
 
 Mat VitEncoder::finish(const Mat& tokens) const {
@@ -71,14 +87,24 @@ Mat VitEncoder::encode(const float* pixels, ThreadPool& pool) const {
 
 std::vector<Mat> VitEncoder::encode_batch(const std::vector<const float*>& pixels,
                                           ThreadPool& pool) const {
-  const int frames = static_cast<int>(pixels.size());
   const int64_t L = config_.prefix_tokens() + config_.patch_count();
-  Mat tokens(frames * L, config_.encoder_dim);
-  for (int f = 0; f < frames; ++f) tokens.middleRows(f * L, L) = embed(pixels[f], pool);
-  for (int i = 0; i < config_.encoder_layers; ++i) run_block(i, tokens, pool, frames);
+  Mat tokens;
+  run(pixels.data(), static_cast<int>(pixels.size()), tokens, pool);
   std::vector<Mat> out;
-  for (int f = 0; f < frames; ++f) out.push_back(finish(tokens.middleRows(f * L, L)));
+  for (size_t f = 0; f < pixels.size(); ++f) {
+    out.emplace_back(tokens.middleRows(f * L + config_.prefix_tokens(), config_.patch_count()));
+  }
   return out;
+}
+
+void VitEncoder::encode_pooled(const float* const* pixels, int frames, Mat* pooled, ThreadPool& pool) const {
+  const int64_t L = config_.prefix_tokens() + config_.patch_count();
+  thread_local Mat tokens;
+  run(pixels, frames, tokens, pool);
+  for (int f = 0; f < frames; ++f) {
+    adaptive_avg_pool(tokens.middleRows(f * L + config_.prefix_tokens(), config_.patch_count()), config_.grid(),
+                      config_.pool_grid, pooled[f]);
+  }
 }
 
 }  // namespace rarm

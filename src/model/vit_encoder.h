@@ -17,6 +17,8 @@ class VitEncoder {
 
   /// pixels: 3·S·S floats (CHW) → tokens [1 + R + HW, D]: CLS, registers, patch embeddings (row-major).
   Mat embed(const float* pixels, ThreadPool& pool) const;
+  /// `embed` into rows [first_row, first_row + 1 + R + HW) of `tokens`.
+  void embed_into(const float* pixels, Mat& tokens, int64_t first_row, ThreadPool& pool) const;
   /// One pre-norm block (attention with 2D RoPE on the patch tokens, MLP, LayerScale), in place, on the
   /// tokens of `frames` frames stacked frame after frame.
   void run_block(int layer, Mat& tokens, ThreadPool& pool, int frames = 1) const;
@@ -27,11 +29,17 @@ class VitEncoder {
   /// Several frames at once: the blocks run on all their tokens together (larger GEMMs, more parallel
   /// work); each frame's result is bit-identical to `encode` of that frame alone.
   std::vector<Mat> encode_batch(const std::vector<const float*>& pixels, ThreadPool& pool) const;
+  /// The encoder and the spatial pooling (model.md §2.3) of `frames` frames as one batch: pooled[f] becomes
+  /// [G², D]. Allocates nothing once `pooled` and this thread's scratch have the sizes of an earlier call.
+  void encode_pooled(const float* const* pixels, int frames, Mat* pooled, ThreadPool& pool) const;
 
  private:
   const ModelConfig& config_;
   const EncoderWeights& weights_;
   RopeTable rope_;
+
+  // Embeds and runs every block on the frames' tokens, then normalises their patch rows in place.
+  void run(const float* const* pixels, int frames, Mat& tokens, ThreadPool& pool) const;
 };
 
 }  // namespace rarm

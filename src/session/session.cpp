@@ -1,7 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "rarm/session.h"
 
-#include <deque>
 #include <set>
 
 #include "model/preprocess.h"
@@ -12,19 +11,38 @@
 namespace rarm {
 
 struct RewardSession::State {
+  // A pooled frame kept for the clips that still need it; frame < 0 marks a free slot.
+  struct KeptFrame {
+    int64_t frame = -1;
+    Mat tokens;
+  };
+
   std::shared_ptr<const Reference> reference;
   SessionOptions options;
   std::unique_ptr<ThreadPool> own_pool;
   ProgressGate gate;
   int64_t frames_seen = 0;
   int64_t frames_encoded = 0;
-  // Pooled tokens of the frames a future scored clip still needs, oldest first.
-  std::deque<std::pair<int64_t, Mat>> history;
+  // The frames a future scored clip still needs: at most span + 1 of them, so the slots never grow.
+  std::vector<KeptFrame> kept;
+  // Buffers reused by every step, so that push() allocates nothing once they have their sizes.
+  std::vector<float> pixels;
+  Mat encoded;
+  std::vector<const Mat*> clip;
+  Mat clip_tokens;
+  QueryClip query;
+  std::vector<const ReferenceClip*> refs;
+  std::vector<float> row;
 
   State(std::shared_ptr<const Reference> ref, const SessionOptions& opts)
       : reference(std::move(ref)),
         options(opts),
-        gate(reference->progress_labels(), reference->thresholds(), opts.mode) {}
+        gate(reference->progress_labels(), reference->thresholds(), opts.mode),
+        kept(static_cast<size_t>(span() + 1)),
+        pixels(3 * static_cast<size_t>(config().image_size) * config().image_size) {
+    for (const ReferenceClip& r : this->ref().clips) refs.push_back(&r);
+    clip.reserve(config().clip_length);
+  }
 
   const detail::ReferenceImpl& ref() const { return reference->impl(); }
   const ModelConfig& config() const { return reference->model().config(); }
@@ -40,38 +58,55 @@ struct RewardSession::State {
     return false;
   }
 
-  // Scores frame t (pooled = its tokens, empty when not needed) and commits it. Everything that can
-  // throw happens before the state changes.
-  Step advance(Mat pooled, ThreadPool& compute) {
+  // Preprocesses and encodes `frame` into `encoded`.
+  void encode(const FrameView& frame) {
+    preprocess_frame(frame, config(), pixels.data());
+    const float* input = pixels.data();
+    ref().model_impl().encoder.encode_pooled(&input, 1, &encoded, pool());
+  }
+
+  // Scores frame t (pooled = its tokens, null when not needed) and commits it. Everything that can throw
+  // happens before the state changes.
+  Step advance(const Mat* pooled, ThreadPool& compute) {
     const int64_t t = frames_seen;
     Step step;
     step.frame_index = t;
     if (is_scored(t)) {
-      std::vector<const Mat*> clip;
-      for (int64_t f : detail::clip_frame_indices(t, config().clip_length, ref().frame_stride)) {
-        clip.push_back(f == t ? &pooled : find(f));
+      clip.clear();
+      for (int k = config().clip_length - 1; k >= 0; --k) {
+        const int64_t f = t - static_cast<int64_t>(k) * ref().frame_stride;
+        clip.push_back(f == t ? pooled : find(f));
       }
-      const QueryClip query = detail::encode_query_clip(ref().model_impl(), clip, compute);
-      std::vector<const ReferenceClip*> refs;
-      for (const ReferenceClip& r : ref().clips) refs.push_back(&r);
-      std::vector<float> row = ref().model_impl().comparator.score_all(query, refs, compute);
+      const detail::ModelImpl& model = ref().model_impl();
+      model.clip_encoder.encode(clip, compute, clip_tokens);
+      model.comparator.query(clip_tokens, compute, query);
+      model.comparator.score_all(query, refs, compute, row);
       gate.score(row.data(), step);  // the last call that can throw; it changes nothing when it does
-      if (options.keep_scores) step.scores = std::move(row);
+      if (options.keep_scores) step.scores = row;
     } else {
       gate.skip(step);
     }
-    if (pooled.size()) {
-      history.emplace_back(t, std::move(pooled));
+    // Free the frames no later clip needs, then keep this one.
+    for (KeptFrame& k : kept) {
+      if (k.frame >= 0 && k.frame < t + 1 - span()) k.frame = -1;
+    }
+    if (pooled) {
+      for (KeptFrame& k : kept) {
+        if (k.frame < 0) {
+          k.frame = t;
+          k.tokens = *pooled;
+          break;
+        }
+      }
       ++frames_encoded;
     }
-    while (!history.empty() && history.front().first < t + 1 - span()) history.pop_front();
     ++frames_seen;
     return step;
   }
 
   const Mat* find(int64_t frame) const {
-    for (const auto& [index, tokens] : history) {
-      if (index == frame) return &tokens;
+    for (const KeptFrame& k : kept) {
+      if (k.frame == frame) return &k.tokens;
     }
     fail(ErrorCode::kInternal, "frame ", frame, " was not kept for its clip");
   }
@@ -109,9 +144,9 @@ RewardSession& RewardSession::operator=(RewardSession&&) noexcept = default;
 Step RewardSession::push(const FrameView& frame) {
   State& s = *state_;
   validate_frame(frame);
-  Mat pooled;
-  if (s.is_needed(s.frames_seen)) pooled = s.ref().model_impl().encode_frame(frame, s.pool());
-  return s.advance(std::move(pooled), s.pool());
+  const bool needed = s.is_needed(s.frames_seen);
+  if (needed) s.encode(frame);
+  return s.advance(needed ? &s.encoded : nullptr, s.pool());
 }
 
 std::vector<Step> RewardSession::push_all(const std::vector<FrameView>& frames) {
@@ -135,7 +170,7 @@ std::vector<Step> RewardSession::push_all(const std::vector<FrameView>& frames) 
     for (size_t i = begin; i < end; ++i) pooled[needed_index[i]] = std::move(batch[i - begin]);
   }
   std::vector<Step> steps;
-  for (Mat& p : pooled) steps.push_back(s.advance(std::move(p), s.pool()));
+  for (const Mat& p : pooled) steps.push_back(s.advance(p.size() ? &p : nullptr, s.pool()));
   return steps;
 }
 
@@ -174,14 +209,14 @@ std::vector<Step> RewardSession::push_batch(const std::vector<RewardSession*>& s
   }
   std::vector<Step> steps;
   for (size_t i = 0; i < sessions.size(); ++i) {
-    steps.push_back(sessions[i]->state_->advance(std::move(pooled[i]), pool));
+    steps.push_back(sessions[i]->state_->advance(pooled[i].size() ? &pooled[i] : nullptr, pool));
   }
   return steps;
 }
 
 void RewardSession::reset() {
   state_->gate.reset();
-  state_->history.clear();
+  for (State::KeptFrame& k : state_->kept) k.frame = -1;
   state_->frames_seen = 0;
   state_->frames_encoded = 0;
 }

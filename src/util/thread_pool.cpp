@@ -22,7 +22,7 @@ struct ThreadPool::Impl {
   std::condition_variable finished;
   uint64_t generation = 0;  // bumped for every job
   bool stopping = false;
-  const std::function<void(int64_t)>* task = nullptr;
+  TaskRef task{nullptr, nullptr};
   int64_t task_count = 0;
   std::atomic<int64_t> next{0};
   int busy_workers = 0;
@@ -33,7 +33,7 @@ struct ThreadPool::Impl {
     t_inside_task = true;
     for (int64_t i = next.fetch_add(1); i < task_count; i = next.fetch_add(1)) {
       try {
-        (*task)(i);
+        task(i);
       } catch (...) {
         std::lock_guard<std::mutex> lock(mutex);
         if (!error) error = std::current_exception();
@@ -75,7 +75,7 @@ ThreadPool::~ThreadPool() {
 
 int ThreadPool::size() const noexcept { return static_cast<int>(impl_->workers.size()) + 1; }
 
-void ThreadPool::parallel_for(int64_t n, const std::function<void(int64_t)>& task) {
+void ThreadPool::run(int64_t n, TaskRef task) {
   if (n <= 0) return;
   if (n == 1 || impl_->workers.empty() || t_inside_task) {
     for (int64_t i = 0; i < n; ++i) task(i);
@@ -84,7 +84,7 @@ void ThreadPool::parallel_for(int64_t n, const std::function<void(int64_t)>& tas
   Impl& s = *impl_;
   {
     std::lock_guard<std::mutex> lock(s.mutex);
-    s.task = &task;
+    s.task = task;
     s.task_count = n;
     s.next = 0;
     s.error = nullptr;
@@ -95,7 +95,7 @@ void ThreadPool::parallel_for(int64_t n, const std::function<void(int64_t)>& tas
   s.drain();
   std::unique_lock<std::mutex> lock(s.mutex);
   s.finished.wait(lock, [&] { return s.busy_workers == 0; });
-  s.task = nullptr;
+  s.task = TaskRef{nullptr, nullptr};
   if (s.error) std::rethrow_exception(s.error);
 }
 

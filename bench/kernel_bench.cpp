@@ -1,0 +1,126 @@
+// SPDX-License-Identifier: Apache-2.0
+// Google Benchmark micro-benchmarks of every kernel, for every kernel set this CPU runs, at the shapes
+// the models use (rarm-tiny's encoder and comparator, ViT-S/16's encoder). Counters give GFLOP/s where a
+// kernel has a FLOP count.
+//
+//   build/bench/kernel_bench [--benchmark_filter=gemm] [--benchmark_min_time=0.2]
+#include <benchmark/benchmark.h>
+
+#include <random>
+#include <string>
+#include <vector>
+
+#include "kernels/kernel_set.h"
+
+namespace rarm::kernels {
+namespace {
+
+std::vector<float> random_values(size_t n, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<float> dist(0.0f, 1.0f);
+  std::vector<float> v(n);
+  for (float& x : v) x = dist(rng);
+  return v;
+}
+
+void set_flops(benchmark::State& state, double flops_per_call) {
+  state.counters["GFLOP/s"] = benchmark::Counter(flops_per_call * 1e-9 * static_cast<double>(state.iterations()),
+                                                 benchmark::Counter::kIsRate);
+}
+
+struct GemmShape {
+  const char* name;
+  int64_t m, n, k;
+};
+
+// Row counts are those of one 32-row task of linear(); n and k those of real layers.
+const GemmShape kGemmShapes[] = {{"tiny_qkv", 32, 192, 192},     {"tiny_mlp_up", 32, 768, 192},
+                                 {"tiny_mlp_down", 32, 192, 768}, {"vits_mlp_up", 32, 1536, 384},
+                                 {"comparator_o", 32, 128, 128},  {"comparator_down", 32, 64, 128}};
+
+void gemm(benchmark::State& state, const KernelSet* k, GemmShape s) {
+  const auto a = random_values(s.m * s.k, 1), b = random_values(s.n * s.k, 2), bias = random_values(s.n, 3);
+  std::vector<float> c(s.m * s.n);
+  for (auto _ : state) {
+    k->gemm_nt(s.m, s.n, s.k, a.data(), s.k, b.data(), s.k, bias.data(), c.data(), s.n);
+    benchmark::DoNotOptimize(c.data());
+  }
+  set_flops(state, 2.0 * s.m * s.n * s.k);
+}
+
+void attention(benchmark::State& state, const KernelSet* k, int64_t n_q, int64_t n_k, int64_t head_dim) {
+  const auto q = random_values(n_q * head_dim, 4), keys = random_values(n_k * head_dim, 5),
+             values = random_values(n_k * head_dim, 6);
+  std::vector<float> out(n_q * head_dim);
+  AttentionArgs args;
+  args.n_q = n_q;
+  args.n_k = n_k;
+  args.head_dim = head_dim;
+  args.q = q.data();
+  args.ldq = head_dim;
+  args.k = keys.data();
+  args.ldk = head_dim;
+  args.v = values.data();
+  args.ldv = head_dim;
+  args.out = out.data();
+  args.ldo = head_dim;
+  args.scale = 0.125f;
+  for (auto _ : state) {
+    k->attention(args);
+    benchmark::DoNotOptimize(out.data());
+  }
+  set_flops(state, 4.0 * n_q * n_k * head_dim);
+}
+
+void layer_norm(benchmark::State& state, const KernelSet* k, int64_t rows, int64_t cols) {
+  auto x = random_values(rows * cols, 7);
+  const auto gamma = random_values(cols, 8), beta = random_values(cols, 9);
+  for (auto _ : state) {
+    k->layer_norm(rows, cols, x.data(), cols, gamma.data(), beta.data(), 1e-6f, x.data(), cols);
+    benchmark::DoNotOptimize(x.data());
+  }
+}
+
+void gelu(benchmark::State& state, const KernelSet* k, int64_t n) {
+  auto x = random_values(n, 10);
+  for (auto _ : state) {
+    k->gelu(n, x.data());
+    benchmark::DoNotOptimize(x.data());
+  }
+}
+
+void rope(benchmark::State& state, const KernelSet* k, int64_t rows, int heads, int head_dim) {
+  auto x = random_values(rows * heads * head_dim, 11);
+  const auto cos = random_values(rows * head_dim, 12), sin = random_values(rows * head_dim, 13);
+  for (auto _ : state) {
+    k->rope(rows, heads, head_dim, x.data(), heads * head_dim, cos.data(), sin.data(), head_dim);
+    benchmark::DoNotOptimize(x.data());
+  }
+}
+
+void register_all() {
+  for (const KernelSet* k : supported()) {
+    const std::string set = k->name;
+    for (const GemmShape& s : kGemmShapes) {
+      benchmark::RegisterBenchmark(("gemm/" + set + "/" + s.name).c_str(), gemm, k, s);
+    }
+    // rarm-tiny's encoder (69 tokens, head 64), ViT-S/16 (201 tokens) and one comparator pair (80 × 80).
+    benchmark::RegisterBenchmark(("attention/" + set + "/tiny_encoder").c_str(), attention, k, 69, 69, 64);
+    benchmark::RegisterBenchmark(("attention/" + set + "/vits_encoder").c_str(), attention, k, 201, 201, 64);
+    benchmark::RegisterBenchmark(("attention/" + set + "/comparator_pair").c_str(), attention, k, 80, 80, 64);
+    benchmark::RegisterBenchmark(("layer_norm/" + set + "/69x192").c_str(), layer_norm, k, 69, 192);
+    benchmark::RegisterBenchmark(("gelu/" + set + "/69x768").c_str(), gelu, k, 69 * 768);
+    benchmark::RegisterBenchmark(("rope/" + set + "/64x3x64").c_str(), rope, k, 64, 3, 64);
+  }
+}
+
+}  // namespace
+}  // namespace rarm::kernels
+
+int main(int argc, char** argv) {
+  benchmark::Initialize(&argc, argv);
+  rarm::kernels::register_all();
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}

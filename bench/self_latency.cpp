@@ -1,0 +1,101 @@
+// SPDX-License-Identifier: Apache-2.0
+#include "self_latency.h"
+
+#include <sys/resource.h>
+
+#include <algorithm>
+#include <chrono>
+#include <random>
+
+#include "model/model_impl.h"
+#include "rarm/cpu.h"
+#include "rarm/progress_gate.h"
+#include "rarm/session.h"
+#include "rarm/version.h"
+#include "session/reference_impl.h"
+#include "shapes.h"
+
+namespace rarm::bench {
+
+namespace {
+
+// Median of `runs` timed calls of `work` after two warm-up calls, in milliseconds.
+template <typename Work>
+double median_ms(int runs, Work&& work) {
+  for (int w = 0; w < 2; ++w) work();
+  std::vector<double> ms;
+  for (int r = 0; r < runs; ++r) {
+    const auto start = std::chrono::steady_clock::now();
+    work();
+    ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count());
+  }
+  std::sort(ms.begin(), ms.end());
+  return ms.size() % 2 ? ms[ms.size() / 2] : 0.5 * (ms[ms.size() / 2 - 1] + ms[ms.size() / 2]);
+}
+
+Mat random_mat(int64_t rows, int64_t cols, std::mt19937& rng) {
+  std::normal_distribution<float> dist(0.0f, 1.0f);
+  Mat m(rows, cols);
+  for (int64_t i = 0; i < m.size(); ++i) m.data()[i] = dist(rng);
+  return m;
+}
+
+double peak_rss_mb() {
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  return static_cast<double>(usage.ru_maxrss) / 1024.0;  // Linux reports KiB
+}
+
+}  // namespace
+
+nlohmann::json measure_rarm(const std::string& path, const LatencyPlan& plan) {
+  const auto model = Model::load(path);
+  const detail::ModelImpl& m = model->impl();
+  const ModelConfig& c = m.config;
+  ThreadPool pool(plan.threads);
+  std::mt19937 rng(7);
+
+  // Eight preprocessed frames (what the peers receive as their input tensor).
+  const int64_t plane = 3 * static_cast<int64_t>(c.image_size) * c.image_size;
+  const Mat pixels = random_mat(8, plane, rng);
+  std::vector<const float*> batch;
+  for (int f = 0; f < 8; ++f) batch.push_back(pixels.row(f).data());
+
+  nlohmann::json out = {{"runtime", "rarm"}, {"version", RARM_VERSION_STRING}, {"model", path},
+                        {"threads", plan.threads}, {"runs", plan.runs}, {"isa", active_isa()}};
+  out["encoder_ms"] = median_ms(plan.runs, [&] { m.encode_preprocessed({batch[0]}, pool); });
+  const double batch8_ms = median_ms(plan.runs, [&] { m.encode_preprocessed(batch, pool); }) / 8;
+  out["encoder_batch8_ms_per_frame"] = batch8_ms;
+  // The GEMM-heavy stage's rate, to set against the machine's measured peak.
+  out["encoder_batch8_gflops"] = encoder_flops(c) / (batch8_ms * 1e-3) * 1e-9;
+
+  // One scored step: encode the new frame, encode the clip it ends with the T−1 frames before it (kept
+  // from earlier steps), score that clip against every cached reference clip, and gate the row.
+  std::vector<Mat> earlier;
+  for (int t = 0; t + 1 < c.clip_length; ++t) earlier.push_back(random_mat(c.pooled_tokens(), c.encoder_dim, rng));
+  for (int M : plan.refs) {
+    std::vector<ReferenceClip> clips;
+    for (int j = 0; j < M; ++j) {
+      clips.push_back(m.comparator.reference(random_mat(c.clip_tokens(), c.temporal_dim, rng), pool));
+    }
+    std::vector<const ReferenceClip*> refs;
+    for (const ReferenceClip& r : clips) refs.push_back(&r);
+    std::vector<float> labels(M), thresholds(M, 0.0f);
+    for (int j = 0; j < M; ++j) labels[j] = M > 1 ? static_cast<float>(j) / (M - 1) : 0.0f;
+    ProgressGate gate(labels, thresholds, RewardMode::kBinary);
+    out["step_ms"][std::to_string(M)] = median_ms(plan.runs, [&] {
+      const std::vector<Mat> pooled = m.encode_preprocessed({batch[0]}, pool);
+      std::vector<const Mat*> clip;
+      for (const Mat& e : earlier) clip.push_back(&e);
+      clip.push_back(&pooled.front());
+      const QueryClip query = detail::encode_query_clip(m, clip, pool);
+      const std::vector<float> row = m.comparator.score_all(query, refs, pool);
+      Step step;
+      gate.score(row.data(), step);
+    });
+  }
+  out["peak_rss_mb"] = peak_rss_mb();
+  return out;
+}
+
+}  // namespace rarm::bench

@@ -1,0 +1,68 @@
+// SPDX-License-Identifier: Apache-2.0
+// Chooses the kernel set at run time from what the CPU reports (or $RARM_ISA).
+#include <cstdlib>
+#include <string>
+
+#include "kernels/kernel_set.h"
+#include "rarm/cpu.h"
+#include "util/check.h"
+
+namespace rarm::kernels {
+
+// One per compiled set (src/CMakeLists.txt lists which are built on this architecture).
+namespace generic { extern const KernelSet kKernels; }
+#if defined(RARM_HAVE_X86_SETS)
+namespace avx2 { extern const KernelSet kKernels; }
+namespace avx512 { extern const KernelSet kKernels; }
+#endif
+
+namespace {
+
+std::vector<const KernelSet*> runnable_sets() {
+  std::vector<const KernelSet*> sets{&generic::kKernels};
+#if defined(RARM_HAVE_X86_SETS)
+  __builtin_cpu_init();
+  if (__builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma")) sets.push_back(&avx2::kKernels);
+  if (__builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
+      __builtin_cpu_supports("avx512dq") && __builtin_cpu_supports("avx512vl")) {
+    sets.push_back(&avx512::kKernels);
+  }
+#endif
+  return sets;
+}
+
+const KernelSet& choose() {
+  const std::vector<const KernelSet*> sets = runnable_sets();
+  const char* wanted = std::getenv("RARM_ISA");
+  if (!wanted || !*wanted) return *sets.back();
+  std::string names;
+  for (const KernelSet* set : sets) {
+    if (set->name == std::string(wanted)) return *set;
+    names += (names.empty() ? "" : ", ") + std::string(set->name);
+  }
+  fail(ErrorCode::kArgument, "RARM_ISA=", wanted, " is not a kernel set this CPU runs (it runs: ", names,
+       ")");
+}
+
+}  // namespace
+
+const KernelSet& active() {
+  static const KernelSet& chosen = choose();
+  return chosen;
+}
+
+std::vector<const KernelSet*> supported() { return runnable_sets(); }
+
+}  // namespace rarm::kernels
+
+namespace rarm {
+
+std::string active_isa() { return kernels::active().name; }
+
+std::vector<std::string> supported_isas() {
+  std::vector<std::string> names;
+  for (const kernels::KernelSet* set : kernels::supported()) names.emplace_back(set->name);
+  return names;
+}
+
+}  // namespace rarm

@@ -1,0 +1,202 @@
+// SPDX-License-Identifier: Apache-2.0
+// The kernels of kernel_set.h, written once and compiled once per instruction set. CMake compiles this
+// file with -DRARM_ISA_NS=<set> and that set's -m flags. Eigen is header-only, so its templates would be
+// instantiated here with AVX-512 code under the same symbol names as in the baseline build, and the
+// linker could hand an AVX-512 copy to a CPU without it: renaming Eigen's namespace per set (the #define
+// below) gives every copy a name of its own. tests/check_isa_symbols.cmake checks that nothing else leaks.
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+
+#if defined(__SSE2__)
+#include <immintrin.h>
+#endif
+
+#define Eigen RARM_EIGEN_NS
+#include <Eigen/Core>
+#include <unsupported/Eigen/SpecialFunctions>
+
+#include "kernels/kernel_set.h"
+
+#ifndef RARM_ISA_NS
+#error "compile with -DRARM_ISA_NS=<instruction set name>"
+#endif
+#define RARM_STRINGIFY2(x) #x
+#define RARM_STRINGIFY(x) RARM_STRINGIFY2(x)
+
+namespace rarm::kernels::RARM_ISA_NS {
+namespace {
+
+using Mat = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+using Strided = Eigen::OuterStride<>;
+using ConstView = Eigen::Map<const Mat, Eigen::Unaligned, Strided>;
+using View = Eigen::Map<Mat, Eigen::Unaligned, Strided>;
+using ConstRow = Eigen::Map<const Eigen::Array<float, 1, Eigen::Dynamic>>;
+using Row = Eigen::Map<Eigen::Array<float, 1, Eigen::Dynamic>>;
+
+void gemm_nt(int64_t m, int64_t n, int64_t k, const float* a, int64_t lda, const float* b, int64_t ldb,
+             const float* bias, float* c, int64_t ldc) {
+  View out(c, m, n, Strided(ldc));
+  out.noalias() = ConstView(a, m, k, Strided(lda)) * ConstView(b, n, k, Strided(ldb)).transpose();
+  if (bias) out.rowwise() += ConstRow(bias, n).matrix();
+}
+
+// Σ term(x[i]) in an order fixed by n alone. Eigen's own reductions start at the first aligned element,
+// so their rounding would change with where the allocator put the row.
+template <typename Term>
+float ordered_sum(const float* x, int64_t n, Term term) {
+  using Block = Eigen::Array<float, 16, 1>;
+  Block acc = Block::Zero();
+  int64_t i = 0;
+  for (; i + 16 <= n; i += 16) acc += term(Eigen::Map<const Block>(x + i));
+  float total = acc.sum();
+  for (; i < n; ++i) total += term(Eigen::Array<float, 1, 1>::Constant(x[i]))(0);
+  return total;
+}
+
+void layer_norm(int64_t rows, int64_t cols, const float* x, int64_t ldx, const float* gamma,
+                const float* beta, float eps, float* out, int64_t ldo) {
+  const ConstRow g(gamma, cols), b(beta, cols);
+  const float inv_n = 1.0f / static_cast<float>(cols);
+  for (int64_t r = 0; r < rows; ++r) {
+    const ConstRow in(x + r * ldx, cols);
+    const float mean = ordered_sum(in.data(), cols, [](const auto& v) { return v; }) * inv_n;
+    const float var =
+        ordered_sum(in.data(), cols, [mean](const auto& v) { return (v - mean).square(); }) * inv_n;
+    const float inv_std = 1.0f / std::sqrt(var + eps);
+    Row(out + r * ldo, cols) = (in - mean) * inv_std * g + b;
+  }
+}
+
+void gelu(int64_t n, float* x) {
+  constexpr float kInvSqrt2 = 0.70710678118654752f;
+  Row v(x, n);
+  v = 0.5f * v * (1.0f + (v * kInvSqrt2).erf());
+}
+
+void add_scaled(int64_t rows, int64_t cols, float* x, int64_t ldx, const float* y, int64_t ldy,
+                const float* scale) {
+  for (int64_t r = 0; r < rows; ++r) {
+    Row dst(x + r * ldx, cols);
+    const ConstRow src(y + r * ldy, cols);
+    if (scale) {
+      dst += src * ConstRow(scale, cols);
+    } else {
+      dst += src;
+    }
+  }
+}
+
+void rope(int64_t rows, int heads, int head_dim, float* x, int64_t ldx, const float* cos,
+          const float* sin, int64_t ld_table) {
+  const int half = head_dim / 2;
+  for (int64_t r = 0; r < rows; ++r) {
+    const float* cs = cos + r * ld_table;
+    const float* sn = sin + r * ld_table;
+    for (int h = 0; h < heads; ++h) {
+      float* v = x + r * ldx + static_cast<int64_t>(h) * head_dim;
+      for (int d = 0; d < half; ++d) {
+        const float first = v[d], second = v[d + half];
+        v[d] = first * cs[d] - second * sn[d];
+        v[d + half] = second * cs[d + half] + first * sn[d + half];
+      }
+    }
+  }
+}
+
+// Query rows and keys per tile of the fused attention: a 16×256 score tile is 16 KiB, inside L1.
+constexpr int64_t kQueryTile = 16;
+constexpr int64_t kKeyTile = 256;
+
+void attention(const AttentionArgs& p) {
+  alignas(64) float score_buf[kQueryTile * kKeyTile];
+  alignas(64) float acc_buf[kQueryTile * kMaxHeadDim];
+  float row_max[kQueryTile], row_sum[kQueryTile];
+  for (int64_t q0 = 0; q0 < p.n_q; q0 += kQueryTile) {
+    const int64_t nq = std::min(kQueryTile, p.n_q - q0);
+    const ConstView q(p.q + q0 * p.ldq, nq, p.head_dim, Strided(p.ldq));
+    View acc(acc_buf, nq, p.head_dim, Strided(p.head_dim));
+    acc.setZero();
+    std::fill(row_max, row_max + nq, -std::numeric_limits<float>::infinity());
+    std::fill(row_sum, row_sum + nq, 0.0f);
+    for (int64_t k0 = 0; k0 < p.n_k; k0 += kKeyTile) {
+      const int64_t nk = std::min(kKeyTile, p.n_k - k0);
+      View s(score_buf, nq, nk, Strided(nk));
+      s.noalias() = q * ConstView(p.k + k0 * p.ldk, nk, p.head_dim, Strided(p.ldk)).transpose();
+      for (int64_t r = 0; r < nq; ++r) {
+        auto row = s.row(r).array();
+        row *= p.scale;
+        const float new_max = std::max(row_max[r], row.maxCoeff());
+        const float rescale = std::exp(row_max[r] - new_max);  // 0 on the first tile
+        row = (row - new_max).exp();
+        row_sum[r] = row_sum[r] * rescale + ordered_sum(row.data(), nk, [](const auto& v) { return v; });
+        acc.row(r) *= rescale;
+        row_max[r] = new_max;
+      }
+      acc.noalias() += s * ConstView(p.v + k0 * p.ldv, nk, p.head_dim, Strided(p.ldv));
+    }
+    View out(p.out + q0 * p.ldo, nq, p.head_dim, Strided(p.ldo));
+    for (int64_t r = 0; r < nq; ++r) out.row(r) = acc.row(r) / row_sum[r];
+  }
+}
+
+// Independent accumulators: enough to cover the FMA latency times the number of FMA ports.
+constexpr int kChains = 12;
+
+#if defined(__AVX512F__)
+using Vec = __m512;
+constexpr int kLanes = 16, kFlopsPerLaneOp = 2;
+inline Vec splat(float v) { return _mm512_set1_ps(v); }
+inline Vec madd(Vec a, Vec b, Vec c) { return _mm512_fmadd_ps(a, b, c); }
+inline float first_lane(Vec v) { return _mm512_cvtss_f32(v); }
+#elif defined(__FMA__)
+using Vec = __m256;
+constexpr int kLanes = 8, kFlopsPerLaneOp = 2;
+inline Vec splat(float v) { return _mm256_set1_ps(v); }
+inline Vec madd(Vec a, Vec b, Vec c) { return _mm256_fmadd_ps(a, b, c); }
+inline float first_lane(Vec v) { return _mm256_cvtss_f32(v); }
+#elif defined(__SSE2__)
+using Vec = __m128;
+constexpr int kLanes = 4, kFlopsPerLaneOp = 2;  // one multiply and one add
+inline Vec splat(float v) { return _mm_set1_ps(v); }
+inline Vec madd(Vec a, Vec b, Vec c) { return _mm_add_ps(_mm_mul_ps(a, b), c); }
+inline float first_lane(Vec v) { return _mm_cvtss_f32(v); }
+#else
+using Vec = float;
+constexpr int kLanes = 1, kFlopsPerLaneOp = 2;
+inline Vec splat(float v) { return v; }
+inline Vec madd(Vec a, Vec b, Vec c) { return a * b + c; }
+inline float first_lane(Vec v) { return v; }
+#endif
+
+double measure_peak_gflops(double seconds) {
+  Vec acc[kChains];
+  for (int i = 0; i < kChains; ++i) acc[i] = splat(1.0f + 1e-3f * static_cast<float>(i));
+  const Vec mul = splat(0.999999f), add = splat(1e-7f);
+  constexpr int64_t kInner = 1 << 16;
+  int64_t rounds = 0;
+  const auto start = std::chrono::steady_clock::now();
+  double elapsed = 0.0;
+  do {
+    for (int64_t it = 0; it < kInner; ++it) {
+      for (int i = 0; i < kChains; ++i) acc[i] = madd(acc[i], mul, add);
+    }
+    ++rounds;
+    elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  } while (elapsed < seconds);
+  float sink = 0.0f;
+  for (int i = 0; i < kChains; ++i) sink += first_lane(acc[i]);
+  // Keeps the loop from being optimised away; the value never matters.
+  if (sink == 12345.678f) return 0.0;
+  return static_cast<double>(rounds) * kInner * kChains * kLanes * kFlopsPerLaneOp / elapsed * 1e-9;
+}
+
+}  // namespace
+
+extern const KernelSet kKernels;
+const KernelSet kKernels = {RARM_STRINGIFY(RARM_ISA_NS), gemm_nt,   layer_norm, gelu, add_scaled, rope,
+                            attention,                   measure_peak_gflops};
+
+}  // namespace rarm::kernels::RARM_ISA_NS

@@ -1,0 +1,59 @@
+// SPDX-License-Identifier: Apache-2.0
+// The compute kernels behind every layer, one set per instruction set. src/kernels/isa_kernels.cpp is
+// compiled once per set (generic, AVX2+FMA, AVX-512) and the best set the CPU runs is chosen at run time,
+// so one binary runs on any x86-64 CPU and uses AVX-512 where it exists. All matrices are row-major f32
+// with explicit leading dimensions (elements between rows); pointers need no alignment.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace rarm::kernels {
+
+/// One head of one sequence: out = softmax(q·kᵀ·scale)·v, q [n_q, head_dim], k and v [n_k, head_dim].
+struct AttentionArgs {
+  int64_t n_q = 0, n_k = 0, head_dim = 0;
+  const float* q = nullptr;
+  int64_t ldq = 0;
+  const float* k = nullptr;
+  int64_t ldk = 0;
+  const float* v = nullptr;
+  int64_t ldv = 0;
+  float* out = nullptr;
+  int64_t ldo = 0;
+  float scale = 1.0f;
+};
+
+/// Largest head dimension the fused attention accepts (its accumulator tile lives on the stack).
+constexpr int64_t kMaxHeadDim = 256;
+
+struct KernelSet {
+  const char* name;  ///< "generic", "avx2", "avx512"
+  /// c = a·bᵀ (+ bias per column when bias is not null); a [m, k], b [n, k], c [m, n].
+  void (*gemm_nt)(int64_t m, int64_t n, int64_t k, const float* a, int64_t lda, const float* b,
+                  int64_t ldb, const float* bias, float* c, int64_t ldc);
+  /// Row-wise LayerNorm with biased variance; out may equal x (same leading dimension).
+  void (*layer_norm)(int64_t rows, int64_t cols, const float* x, int64_t ldx, const float* gamma,
+                     const float* beta, float eps, float* out, int64_t ldo);
+  /// Exact (erf) GELU of n contiguous values, in place.
+  void (*gelu)(int64_t n, float* x);
+  /// x[r, :] += y[r, :] ⊙ scale (scale may be null: plain sum), rows × cols.
+  void (*add_scaled)(int64_t rows, int64_t cols, float* x, int64_t ldx, const float* y, int64_t ldy,
+                     const float* scale);
+  /// Rotate-half RoPE on every head of `rows` rows, in place; cos/sin rows [rows, head_dim].
+  void (*rope)(int64_t rows, int heads, int head_dim, float* x, int64_t ldx, const float* cos,
+               const float* sin, int64_t ld_table);
+  /// Fused attention over key tiles with an online softmax: no score tile larger than a few KiB.
+  void (*attention)(const AttentionArgs& args);
+  /// Peak f32 multiply-add rate of one core in GFLOP/s, measured by a register-only FMA loop.
+  double (*measure_peak_gflops)(double seconds);
+};
+
+/// The set every layer uses: $RARM_ISA (generic, avx2, avx512) when set, else the best this CPU runs.
+/// Throws rarm::Error(kArgument) when $RARM_ISA names a set that is unknown or that this CPU cannot run.
+const KernelSet& active();
+/// Every compiled set this CPU can run, slowest first.
+std::vector<const KernelSet*> supported();
+
+}  // namespace rarm::kernels

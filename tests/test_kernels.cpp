@@ -1,0 +1,216 @@
+// SPDX-License-Identifier: Apache-2.0
+// Every kernel set this CPU runs against naive double-precision loops: odd sizes, rows wider than their
+// contents (leading dimension > columns) and pointers one float off any alignment.
+#include <cmath>
+#include <random>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "kernels/kernel_set.h"
+#include "rarm/cpu.h"
+
+namespace rarm::kernels {
+namespace {
+
+// A rows × cols matrix stored with leading dimension ld inside a buffer, starting one float past the
+// buffer's (aligned) start, so no row is aligned.
+struct Strided {
+  int64_t rows, cols, ld;
+  std::vector<float> buffer;
+  Strided(int64_t r, int64_t c, unsigned seed, int64_t pad = 3)
+      : rows(r), cols(c), ld(c + pad), buffer(static_cast<size_t>(r * (c + pad) + 1)) {
+    std::mt19937 rng(seed);
+    std::normal_distribution<float> dist(0.0f, 1.0f);
+    for (float& v : buffer) v = dist(rng);
+  }
+  float* data() { return buffer.data() + 1; }
+  const float* data() const { return buffer.data() + 1; }
+  float& at(int64_t r, int64_t c) { return data()[r * ld + c]; }
+  float at(int64_t r, int64_t c) const { return data()[r * ld + c]; }
+};
+
+std::vector<float> random_vector(int64_t n, unsigned seed) {
+  std::vector<float> v = Strided(1, n, seed, 0).buffer;
+  v.resize(static_cast<size_t>(n));
+  return v;
+}
+
+// Kernels may fuse a multiply and an add (FMA), which rounds once instead of twice.
+void expect_fused_equal(float got, double want) { ASSERT_NEAR(got, want, 1e-6 * (1 + std::abs(want))); }
+
+class Kernels : public ::testing::TestWithParam<const KernelSet*> {
+ protected:
+  const KernelSet& k() const { return *GetParam(); }
+};
+
+TEST_P(Kernels, GemmMatchesNaiveForOddShapes) {
+  for (int64_t m : {1, 3, 17, 33}) {
+    for (int64_t n : {1, 5, 31, 70}) {
+      for (int64_t depth : {1, 7, 65, 130}) {
+        const Strided a(m, depth, 1), b(n, depth, 2);
+        Strided c(m, n, 3);
+        const std::vector<float> bias = random_vector(n + 1, 4);
+        const float* bias_ptr = (m + n) % 2 ? bias.data() + 1 : nullptr;  // with and without bias
+        const Strided untouched = c;
+        k().gemm_nt(m, n, depth, a.data(), a.ld, b.data(), b.ld, bias_ptr, c.data(), c.ld);
+        for (int64_t r = 0; r < m; ++r) {
+          for (int64_t o = 0; o < n; ++o) {
+            double want = bias_ptr ? bias_ptr[o] : 0.0;
+            for (int64_t i = 0; i < depth; ++i) want += double{a.at(r, i)} * b.at(o, i);
+            ASSERT_NEAR(c.at(r, o), want, 1e-5 * (1.0 + std::sqrt(double(depth)) * 3))
+                << k().name << " m " << m << " n " << n << " k " << depth;
+          }
+          // The padding between rows is not written.
+          for (int64_t pad = n; pad < c.ld && r + 1 < m; ++pad) ASSERT_EQ(c.at(r, pad), untouched.at(r, pad));
+        }
+      }
+    }
+  }
+}
+
+TEST_P(Kernels, LayerNormMatchesDefinitionAndIgnoresAlignment) {
+  for (int64_t cols : {1, 15, 16, 33, 384}) {
+    const Strided x(5, cols, 5);
+    const std::vector<float> gamma = random_vector(cols, 6), beta = random_vector(cols, 7);
+    Strided out(5, cols, 8);
+    k().layer_norm(5, cols, x.data(), x.ld, gamma.data(), beta.data(), 1e-6f, out.data(), out.ld);
+    for (int64_t r = 0; r < 5; ++r) {
+      double mean = 0, var = 0;
+      for (int64_t c = 0; c < cols; ++c) mean += x.at(r, c);
+      mean /= cols;
+      for (int64_t c = 0; c < cols; ++c) var += (x.at(r, c) - mean) * (x.at(r, c) - mean);
+      var /= cols;
+      for (int64_t c = 0; c < cols; ++c) {
+        const double want = (x.at(r, c) - mean) / std::sqrt(var + 1e-6) * gamma[c] + beta[c];
+        ASSERT_NEAR(out.at(r, c), want, 2e-5 * (1 + std::abs(want))) << k().name << " cols " << cols;
+      }
+    }
+    // The same row at another alignment gives bit-identical results.
+    std::vector<float> shifted(static_cast<size_t>(cols) + 7), shifted_out(static_cast<size_t>(cols) + 7);
+    std::copy(x.data(), x.data() + cols, shifted.data() + 2);
+    k().layer_norm(1, cols, shifted.data() + 2, cols, gamma.data(), beta.data(), 1e-6f,
+                   shifted_out.data() + 5, cols);
+    for (int64_t c = 0; c < cols; ++c) ASSERT_EQ(shifted_out[c + 5], out.at(0, c)) << k().name;
+  }
+}
+
+TEST_P(Kernels, LayerNormInPlace) {
+  Strided x(3, 37, 9);
+  const Strided copy = x;
+  const std::vector<float> gamma = random_vector(37, 10), beta = random_vector(37, 11);
+  Strided expected(3, 37, 12);
+  k().layer_norm(3, 37, copy.data(), copy.ld, gamma.data(), beta.data(), 1e-5f, expected.data(), expected.ld);
+  k().layer_norm(3, 37, x.data(), x.ld, gamma.data(), beta.data(), 1e-5f, x.data(), x.ld);
+  for (int64_t r = 0; r < 3; ++r) {
+    for (int64_t c = 0; c < 37; ++c) ASSERT_EQ(x.at(r, c), expected.at(r, c));
+  }
+}
+
+TEST_P(Kernels, GeluIsTheErfForm) {
+  std::vector<float> x = random_vector(1 + 101, 13);
+  for (size_t i = 0; i < x.size(); ++i) x[i] *= 4.0f;  // reach the tails
+  x[3] = 0.0f;
+  x[4] = -9.0f;
+  x[5] = 9.0f;
+  const std::vector<float> input = x;
+  k().gelu(101, x.data() + 1);
+  EXPECT_EQ(x[0], input[0]);  // outside the range: untouched
+  for (size_t i = 1; i < x.size(); ++i) {
+    const double v = input[i], want = 0.5 * v * (1.0 + std::erf(v / std::sqrt(2.0)));
+    ASSERT_NEAR(x[i], want, 2e-6 * (1 + std::abs(want))) << k().name << " at " << v;
+  }
+}
+
+TEST_P(Kernels, AddScaledWithAndWithoutScale) {
+  Strided x(4, 19, 14);
+  const Strided y(4, 19, 15), start = x;
+  const std::vector<float> scale = random_vector(19, 16);
+  k().add_scaled(4, 19, x.data(), x.ld, y.data(), y.ld, scale.data());
+  for (int64_t r = 0; r < 4; ++r) {
+    for (int64_t c = 0; c < 19; ++c) {
+      expect_fused_equal(x.at(r, c), start.at(r, c) + double{y.at(r, c)} * scale[c]);
+    }
+  }
+  k().add_scaled(4, 19, x.data(), x.ld, y.data(), y.ld, nullptr);
+  for (int64_t c = 0; c < 19; ++c) {
+    expect_fused_equal(x.at(2, c), start.at(2, c) + double{y.at(2, c)} * scale[c] + y.at(2, c));
+  }
+}
+
+TEST_P(Kernels, RopeRotatesEachHeadsHalves) {
+  const int heads = 3, head_dim = 10;
+  Strided x(7, heads * head_dim, 17);
+  const Strided start = x, cos(7, head_dim, 18), sin(7, head_dim, 19);
+  k().rope(7, heads, head_dim, x.data(), x.ld, cos.data(), sin.data(), cos.ld);
+  for (int64_t r = 0; r < 7; ++r) {
+    for (int h = 0; h < heads; ++h) {
+      for (int d = 0; d < head_dim / 2; ++d) {
+        const int64_t i = h * head_dim + d, j = i + head_dim / 2;
+        expect_fused_equal(x.at(r, i),
+                           double{start.at(r, i)} * cos.at(r, d) - double{start.at(r, j)} * sin.at(r, d));
+        expect_fused_equal(x.at(r, j), double{start.at(r, j)} * cos.at(r, d + head_dim / 2) +
+                                           double{start.at(r, i)} * sin.at(r, d + head_dim / 2));
+      }
+    }
+  }
+}
+
+TEST_P(Kernels, AttentionMatchesNaiveSoftmaxAcrossTiles) {
+  // Key counts below, at and across the 256-key tile; query counts across the 16-row tile.
+  for (int64_t n_k : {1, 5, 256, 517}) {
+    for (int64_t n_q : {1, 16, 37}) {
+      const int64_t d = 24;
+      const Strided q(n_q, d, 20), keys(n_k, d, 21), values(n_k, d, 22);
+      Strided out(n_q, d, 23);
+      AttentionArgs args;
+      args.n_q = n_q;
+      args.n_k = n_k;
+      args.head_dim = d;
+      args.q = q.data();
+      args.ldq = q.ld;
+      args.k = keys.data();
+      args.ldk = keys.ld;
+      args.v = values.data();
+      args.ldv = values.ld;
+      args.out = out.data();
+      args.ldo = out.ld;
+      args.scale = 0.7f;  // large logits: the online softmax must rescale between tiles
+      k().attention(args);
+      for (int64_t r = 0; r < n_q; ++r) {
+        std::vector<double> logits(static_cast<size_t>(n_k));
+        double top = -1e300, total = 0;
+        for (int64_t j = 0; j < n_k; ++j) {
+          double dot = 0;
+          for (int64_t c = 0; c < d; ++c) dot += double{q.at(r, c)} * keys.at(j, c);
+          logits[j] = dot * 0.7;
+          top = std::max(top, logits[j]);
+        }
+        for (double& l : logits) total += (l = std::exp(l - top));
+        for (int64_t c = 0; c < d; ++c) {
+          double want = 0;
+          for (int64_t j = 0; j < n_k; ++j) want += logits[j] / total * values.at(j, c);
+          ASSERT_NEAR(out.at(r, c), want, 2e-5) << k().name << " n_q " << n_q << " n_k " << n_k;
+        }
+      }
+    }
+  }
+}
+
+TEST_P(Kernels, PeakMeasurementIsPositive) { EXPECT_GT(k().measure_peak_gflops(0.01), 0.1); }
+
+std::string set_name(const ::testing::TestParamInfo<const KernelSet*>& info) { return info.param->name; }
+
+INSTANTIATE_TEST_SUITE_P(EverySetThisCpuRuns, Kernels, ::testing::ValuesIn(supported()), set_name);
+
+TEST(Dispatch, ActiveSetIsTheBestSupportedOrTheRequestedOne) {
+  const std::vector<std::string> names = supported_isas();
+  ASSERT_FALSE(names.empty());
+  EXPECT_EQ(names.front(), "generic");
+  const char* forced = std::getenv("RARM_ISA");
+  EXPECT_EQ(active_isa(), forced && *forced ? std::string(forced) : names.back());
+}
+
+}  // namespace
+}  // namespace rarm::kernels
