@@ -48,6 +48,17 @@ void gemm(benchmark::State& state, const KernelSet* k, GemmShape s) {
   set_flops(state, 2.0 * s.m * s.n * s.k);
 }
 
+void gemm_packed(benchmark::State& state, const KernelSet* k, GemmShape s) {
+  const auto a = random_values(s.m * s.k, 1), b = random_values(s.n * s.k, 2), bias = random_values(s.n, 3);
+  std::vector<float> packed(static_cast<size_t>(packed_size(s.n, s.k))), c(s.m * s.n);
+  pack_weights(s.n, s.k, b.data(), s.k, packed.data());
+  for (auto _ : state) {
+    k->gemm_packed(s.m, s.n, s.k, a.data(), s.k, packed.data(), bias.data(), c.data(), s.n);
+    benchmark::DoNotOptimize(c.data());
+  }
+  set_flops(state, 2.0 * s.m * s.n * s.k);
+}
+
 void attention(benchmark::State& state, const KernelSet* k, int64_t n_q, int64_t n_k, int64_t head_dim) {
   const auto q = random_values(n_q * head_dim, 4), keys = random_values(n_k * head_dim, 5),
              values = random_values(n_k * head_dim, 6);
@@ -103,6 +114,7 @@ void register_all() {
     const std::string set = k->name;
     for (const GemmShape& s : kGemmShapes) {
       benchmark::RegisterBenchmark(("gemm/" + set + "/" + s.name).c_str(), gemm, k, s);
+      benchmark::RegisterBenchmark(("gemm_packed/" + set + "/" + s.name).c_str(), gemm_packed, k, s);
     }
     // rarm-tiny's encoder (69 tokens, head 64), ViT-S/16 (201 tokens) and one comparator pair (80 × 80).
     benchmark::RegisterBenchmark(("attention/" + set + "/tiny_encoder").c_str(), attention, k, 69, 69, 64);

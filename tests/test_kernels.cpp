@@ -70,6 +70,45 @@ TEST_P(Kernels, GemmMatchesNaiveForOddShapes) {
   }
 }
 
+TEST_P(Kernels, PackedGemmMatchesNaiveForOddShapes) {
+  // Row counts across the micro-kernel's row tiles, widths across the 16-column panels.
+  for (int64_t m : {1, 5, 12, 13, 32}) {
+    for (int64_t n : {1, 15, 16, 17, 70}) {
+      for (int64_t depth : {1, 9, 130}) {
+        const Strided a(m, depth, 31), w(n, depth, 32);
+        std::vector<float> packed(static_cast<size_t>(packed_size(n, depth)) + 1);
+        pack_weights(n, depth, w.data(), w.ld, packed.data() + 1);  // misaligned, like the rest
+        Strided c(m, n, 33);
+        const Strided untouched = c;
+        const std::vector<float> bias = random_vector(n, 34);
+        const float* bias_ptr = (m + depth) % 2 ? bias.data() : nullptr;
+        k().gemm_packed(m, n, depth, a.data(), a.ld, packed.data() + 1, bias_ptr, c.data(), c.ld);
+        for (int64_t r = 0; r < m; ++r) {
+          for (int64_t o = 0; o < n; ++o) {
+            double want = bias_ptr ? bias_ptr[o] : 0.0;
+            for (int64_t i = 0; i < depth; ++i) want += double{a.at(r, i)} * w.at(o, i);
+            ASSERT_NEAR(c.at(r, o), want, 1e-5 * (1.0 + std::sqrt(double(depth)) * 3))
+                << k().name << " m " << m << " n " << n << " k " << depth;
+          }
+          for (int64_t pad = n; pad < c.ld && r + 1 < m; ++pad) ASSERT_EQ(c.at(r, pad), untouched.at(r, pad));
+        }
+      }
+    }
+  }
+}
+
+TEST(Packing, PanelsAreKMajorAndZeroPadded) {
+  const float w[2 * 3] = {1, 2, 3, 4, 5, 6};  // [n = 2, k = 3]
+  std::vector<float> packed(static_cast<size_t>(packed_size(2, 3)), -1.0f);
+  ASSERT_EQ(packed.size(), 16u * 3u);
+  pack_weights(2, 3, w, 3, packed.data());
+  for (int q = 0; q < 3; ++q) {
+    EXPECT_EQ(packed[q * 16 + 0], w[q]);
+    EXPECT_EQ(packed[q * 16 + 1], w[3 + q]);
+    for (int l = 2; l < 16; ++l) EXPECT_EQ(packed[q * 16 + l], 0.0f);
+  }
+}
+
 TEST_P(Kernels, LayerNormMatchesDefinitionAndIgnoresAlignment) {
   for (int64_t cols : {1, 15, 16, 33, 384}) {
     const Strided x(5, cols, 5);

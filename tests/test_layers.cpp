@@ -26,7 +26,7 @@ float max_abs_diff(const Mat& a, const Mat& b) { return (a - b).cwiseAbs().maxCo
 TEST(Layers, LinearMatchesNaiveLoopAndIsThreadCountInvariant) {
   // 77 rows: two full row chunks and a ragged one.
   const Mat x = random_matrix(77, 19, 1);
-  Linear layer{random_matrix(13, 19, 2), random_matrix(1, 13, 3)};
+  Linear layer{random_matrix(13, 19, 2), random_matrix(1, 13, 3), {}};
   Mat naive(77, 13);
   for (int r = 0; r < 77; ++r) {
     for (int o = 0; o < 13; ++o) {

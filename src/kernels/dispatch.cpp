@@ -46,6 +46,17 @@ const KernelSet& choose() {
 
 }  // namespace
 
+void pack_weights(int64_t n, int64_t k, const float* w, int64_t ldw, float* packed) {
+  for (int64_t p = 0; p * kPanelWidth < n; ++p) {
+    for (int64_t q = 0; q < k; ++q) {
+      for (int64_t l = 0; l < kPanelWidth; ++l) {
+        const int64_t row = p * kPanelWidth + l;
+        *packed++ = row < n ? w[row * ldw + q] : 0.0f;
+      }
+    }
+  }
+}
+
 const KernelSet& active() {
   static const KernelSet& chosen = choose();
   return chosen;

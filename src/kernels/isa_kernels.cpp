@@ -43,6 +43,91 @@ void gemm_nt(int64_t m, int64_t n, int64_t k, const float* a, int64_t lda, const
   if (bias) out.rowwise() += ConstRow(bias, n).matrix();
 }
 
+// Independent accumulators: enough to cover the FMA latency times the number of FMA ports.
+constexpr int kChains = 12;
+
+#if defined(__AVX512F__)
+using Vec = __m512;
+constexpr int kLanes = 16, kFlopsPerLaneOp = 2;
+inline Vec splat(float v) { return _mm512_set1_ps(v); }
+inline Vec madd(Vec a, Vec b, Vec c) { return _mm512_fmadd_ps(a, b, c); }
+inline float first_lane(Vec v) { return _mm512_cvtss_f32(v); }
+inline Vec load(const float* p) { return _mm512_loadu_ps(p); }
+inline void store(float* p, Vec v) { _mm512_storeu_ps(p, v); }
+#elif defined(__FMA__)
+using Vec = __m256;
+constexpr int kLanes = 8, kFlopsPerLaneOp = 2;
+inline Vec splat(float v) { return _mm256_set1_ps(v); }
+inline Vec madd(Vec a, Vec b, Vec c) { return _mm256_fmadd_ps(a, b, c); }
+inline float first_lane(Vec v) { return _mm256_cvtss_f32(v); }
+inline Vec load(const float* p) { return _mm256_loadu_ps(p); }
+inline void store(float* p, Vec v) { _mm256_storeu_ps(p, v); }
+#elif defined(__SSE2__)
+using Vec = __m128;
+constexpr int kLanes = 4, kFlopsPerLaneOp = 2;  // one multiply and one add
+inline Vec splat(float v) { return _mm_set1_ps(v); }
+inline Vec madd(Vec a, Vec b, Vec c) { return _mm_add_ps(_mm_mul_ps(a, b), c); }
+inline float first_lane(Vec v) { return _mm_cvtss_f32(v); }
+inline Vec load(const float* p) { return _mm_loadu_ps(p); }
+inline void store(float* p, Vec v) { _mm_storeu_ps(p, v); }
+#else
+using Vec = float;
+constexpr int kLanes = 1, kFlopsPerLaneOp = 2;
+inline Vec splat(float v) { return v; }
+inline Vec madd(Vec a, Vec b, Vec c) { return a * b + c; }
+inline float first_lane(Vec v) { return v; }
+inline Vec load(const float* p) { return *p; }
+inline void store(float* p, Vec v) { *p = v; }
+#endif
+
+
+// The packed GEMM's micro-kernel: kRows rows of a × one 16-wide panel of w, kept in kRows × kPanelVecs
+// vector accumulators (12 registers on every set), w streamed contiguously, a broadcast one value a time.
+constexpr int kPanelVecs = static_cast<int>(kPanelWidth) / kLanes;
+constexpr int kRows = kPanelVecs >= 12 ? 1 : 12 / kPanelVecs;
+
+template <int Rows>
+void panel_tile(int64_t k, const float* a, int64_t lda, const float* panel, const float* bias, int64_t cols,
+                float* c, int64_t ldc) {
+  Vec acc[Rows][kPanelVecs];
+  for (int r = 0; r < Rows; ++r) {
+    for (int v = 0; v < kPanelVecs; ++v) acc[r][v] = splat(0.0f);
+  }
+  for (int64_t q = 0; q < k; ++q) {
+    Vec w[kPanelVecs];
+    for (int v = 0; v < kPanelVecs; ++v) w[v] = load(panel + q * kPanelWidth + v * kLanes);
+    for (int r = 0; r < Rows; ++r) {
+      const Vec x = splat(a[r * lda + q]);
+      for (int v = 0; v < kPanelVecs; ++v) acc[r][v] = madd(x, w[v], acc[r][v]);
+    }
+  }
+  alignas(64) float tile[kPanelWidth];
+  for (int r = 0; r < Rows; ++r) {
+    for (int v = 0; v < kPanelVecs; ++v) store(tile + v * kLanes, acc[r][v]);
+    float* out = c + r * ldc;
+    for (int64_t l = 0; l < cols; ++l) out[l] = bias ? tile[l] + bias[l] : tile[l];
+  }
+}
+
+template <int Rows>
+void panel_rows(int64_t m, int64_t k, const float* a, int64_t lda, const float* panel, const float* bias,
+                int64_t cols, float* c, int64_t ldc) {
+  int64_t i = 0;
+  for (; i + Rows <= m; i += Rows) panel_tile<Rows>(k, a + i * lda, lda, panel, bias, cols, c + i * ldc, ldc);
+  if constexpr (Rows > 1) {
+    if (i < m) panel_rows<Rows - 1>(m - i, k, a + i * lda, lda, panel, bias, cols, c + i * ldc, ldc);
+  }
+}
+
+void gemm_packed(int64_t m, int64_t n, int64_t k, const float* a, int64_t lda, const float* packed,
+                 const float* bias, float* c, int64_t ldc) {
+  // Panel-outer: one panel (16 × k floats) stays in L1 while every row of a passes it.
+  for (int64_t p = 0; p * kPanelWidth < n; ++p) {
+    const int64_t col = p * kPanelWidth, cols = std::min(kPanelWidth, n - col);
+    panel_rows<kRows>(m, k, a, lda, packed + p * kPanelWidth * k, bias ? bias + col : nullptr, cols, c + col, ldc);
+  }
+}
+
 // Σ term(x[i]) in an order fixed by n alone. Eigen's own reductions start at the first aligned element,
 // so their rounding would change with where the allocator put the row.
 template <typename Term>
@@ -142,35 +227,6 @@ void attention(const AttentionArgs& p) {
   }
 }
 
-// Independent accumulators: enough to cover the FMA latency times the number of FMA ports.
-constexpr int kChains = 12;
-
-#if defined(__AVX512F__)
-using Vec = __m512;
-constexpr int kLanes = 16, kFlopsPerLaneOp = 2;
-inline Vec splat(float v) { return _mm512_set1_ps(v); }
-inline Vec madd(Vec a, Vec b, Vec c) { return _mm512_fmadd_ps(a, b, c); }
-inline float first_lane(Vec v) { return _mm512_cvtss_f32(v); }
-#elif defined(__FMA__)
-using Vec = __m256;
-constexpr int kLanes = 8, kFlopsPerLaneOp = 2;
-inline Vec splat(float v) { return _mm256_set1_ps(v); }
-inline Vec madd(Vec a, Vec b, Vec c) { return _mm256_fmadd_ps(a, b, c); }
-inline float first_lane(Vec v) { return _mm256_cvtss_f32(v); }
-#elif defined(__SSE2__)
-using Vec = __m128;
-constexpr int kLanes = 4, kFlopsPerLaneOp = 2;  // one multiply and one add
-inline Vec splat(float v) { return _mm_set1_ps(v); }
-inline Vec madd(Vec a, Vec b, Vec c) { return _mm_add_ps(_mm_mul_ps(a, b), c); }
-inline float first_lane(Vec v) { return _mm_cvtss_f32(v); }
-#else
-using Vec = float;
-constexpr int kLanes = 1, kFlopsPerLaneOp = 2;
-inline Vec splat(float v) { return v; }
-inline Vec madd(Vec a, Vec b, Vec c) { return a * b + c; }
-inline float first_lane(Vec v) { return v; }
-#endif
-
 double measure_peak_gflops(double seconds) {
   Vec acc[kChains];
   for (int i = 0; i < kChains; ++i) acc[i] = splat(1.0f + 1e-3f * static_cast<float>(i));
@@ -196,7 +252,7 @@ double measure_peak_gflops(double seconds) {
 }  // namespace
 
 extern const KernelSet kKernels;
-const KernelSet kKernels = {RARM_STRINGIFY(RARM_ISA_NS), gemm_nt,   layer_norm, gelu, add_scaled, rope,
-                            attention,                   measure_peak_gflops};
+const KernelSet kKernels = {RARM_STRINGIFY(RARM_ISA_NS), gemm_nt, gemm_packed, layer_norm, gelu, add_scaled,
+                            rope, attention, measure_peak_gflops};
 
 }  // namespace rarm::kernels::RARM_ISA_NS

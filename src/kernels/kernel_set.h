@@ -25,6 +25,15 @@ struct AttentionArgs {
   float scale = 1.0f;
 };
 
+/// Output columns per panel of a packed weight (pack_weights): the same for every kernel set.
+constexpr int64_t kPanelWidth = 16;
+
+/// Floats `pack_weights` writes for an [n, k] weight.
+inline int64_t packed_size(int64_t n, int64_t k) { return (n + kPanelWidth - 1) / kPanelWidth * kPanelWidth * k; }
+/// Reorders a weight w [n, k] (row = output) into panels of kPanelWidth outputs, each stored k-major
+/// (panel p, input q: the 16 values w[16p .. 16p+15, q], zero past n), so a GEMM streams it contiguously.
+void pack_weights(int64_t n, int64_t k, const float* w, int64_t ldw, float* packed);
+
 /// Largest head dimension the fused attention accepts (its accumulator tile lives on the stack).
 constexpr int64_t kMaxHeadDim = 256;
 
@@ -33,6 +42,9 @@ struct KernelSet {
   /// c = a·bᵀ (+ bias per column when bias is not null); a [m, k], b [n, k], c [m, n].
   void (*gemm_nt)(int64_t m, int64_t n, int64_t k, const float* a, int64_t lda, const float* b,
                   int64_t ldb, const float* bias, float* c, int64_t ldc);
+  /// c = a·wᵀ (+ bias) with w given packed by pack_weights; a [m, k], c [m, n].
+  void (*gemm_packed)(int64_t m, int64_t n, int64_t k, const float* a, int64_t lda, const float* packed,
+                      const float* bias, float* c, int64_t ldc);
   /// Row-wise LayerNorm with biased variance; out may equal x (same leading dimension).
   void (*layer_norm)(int64_t rows, int64_t cols, const float* x, int64_t ldx, const float* gamma,
                      const float* beta, float eps, float* out, int64_t ldo);

@@ -12,6 +12,11 @@ namespace {
 constexpr int64_t kRowChunk = 32;
 }  // namespace
 
+void Linear::pack() {
+  packed.resize(static_cast<size_t>(kernels::packed_size(weight.rows(), weight.cols())));
+  kernels::pack_weights(weight.rows(), weight.cols(), weight.data(), weight.cols(), packed.data());
+}
+
 void linear(const Mat& x, const Linear& layer, Mat& out, ThreadPool& pool, int64_t segment_rows) {
   const int64_t n = x.rows(), segment = segment_rows > 0 ? segment_rows : std::max<int64_t>(n, 1);
   out.resize(n, layer.out_dim());
@@ -21,8 +26,13 @@ void linear(const Mat& x, const Linear& layer, Mat& out, ThreadPool& pool, int64
   pool.parallel_for(n / segment * chunks_per_segment, [&](int64_t task) {
     const int64_t s = task / chunks_per_segment, c = task % chunks_per_segment;
     const int64_t r0 = s * segment + c * kRowChunk, rows = std::min(kRowChunk, segment - c * kRowChunk);
-    k.gemm_nt(rows, out.cols(), x.cols(), x.row(r0).data(), x.cols(), layer.weight.data(),
-              layer.weight.cols(), bias, out.row(r0).data(), out.cols());
+    if (layer.packed.empty()) {
+      k.gemm_nt(rows, out.cols(), x.cols(), x.row(r0).data(), x.cols(), layer.weight.data(),
+                layer.weight.cols(), bias, out.row(r0).data(), out.cols());
+    } else {
+      k.gemm_packed(rows, out.cols(), x.cols(), x.row(r0).data(), x.cols(), layer.packed.data(), bias,
+                    out.row(r0).data(), out.cols());
+    }
   });
 }
 

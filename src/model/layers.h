@@ -4,6 +4,8 @@
 // result is the same for any thread count.
 #pragma once
 
+#include <vector>
+
 #include <Eigen/Core>
 
 #include "rarm/thread_pool.h"
@@ -17,8 +19,12 @@ using RowVec = Eigen::Matrix<float, 1, Eigen::Dynamic>;
 struct Linear {
   Mat weight;
   RowVec bias;
+  /// `weight` in the GEMM's panel order (kernels::pack_weights); `linear` uses it once `pack` has run.
+  std::vector<float> packed;
   int in_dim() const { return static_cast<int>(weight.cols()); }
   int out_dim() const { return static_cast<int>(weight.rows()); }
+  /// Fills `packed` from `weight`; call again after changing `weight`.
+  void pack();
 };
 
 struct LayerNorm {

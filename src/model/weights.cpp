@@ -139,6 +139,14 @@ ModelWeights load_weights(const io::SafetensorsFile& file, const ModelConfig& c)
   k.norm_z = w.norm("comparator.norm_z");
   k.down = w.linear("comparator.down_proj");
   k.head = w.linear("comparator.head");
+  // Packed last, after the LoRA merge changed the encoder's projections.
+  for (Linear* l : {&e.patch_embed, &t.in_proj, &t.q, &t.k, &t.v, &t.o, &t.up, &t.down, &k.q, &k.k, &k.v,
+                    &k.o, &k.down}) {
+    l->pack();
+  }
+  for (EncoderLayerWeights& layer : e.layers) {
+    for (Linear* l : {&layer.q, &layer.k, &layer.v, &layer.o, &layer.up, &layer.down}) l->pack();
+  }
   return m;
 }
 
