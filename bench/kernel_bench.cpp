@@ -38,22 +38,24 @@ const GemmShape kGemmShapes[] = {{"tiny_qkv", 32, 192, 192},     {"tiny_mlp_up",
                                  {"tiny_mlp_down", 32, 192, 768}, {"vits_mlp_up", 32, 1536, 384},
                                  {"comparator_o", 32, 128, 128},  {"comparator_down", 32, 64, 128}};
 
-void gemm(benchmark::State& state, const KernelSet* k, GemmShape s) {
-  const auto a = random_values(s.m * s.k, 1), b = random_values(s.n * s.k, 2), bias = random_values(s.n, 3);
-  std::vector<float> c(s.m * s.n);
-  for (auto _ : state) {
-    k->gemm_nt(s.m, s.n, s.k, a.data(), s.k, b.data(), s.k, bias.data(), c.data(), s.n);
-    benchmark::DoNotOptimize(c.data());
-  }
-  set_flops(state, 2.0 * s.m * s.n * s.k);
-}
-
 void gemm_packed(benchmark::State& state, const KernelSet* k, GemmShape s) {
   const auto a = random_values(s.m * s.k, 1), b = random_values(s.n * s.k, 2), bias = random_values(s.n, 3);
   std::vector<float> packed(static_cast<size_t>(packed_size(s.n, s.k))), c(s.m * s.n);
   pack_weights(s.n, s.k, b.data(), s.k, packed.data());
   for (auto _ : state) {
     k->gemm_packed(s.m, s.n, s.k, a.data(), s.k, packed.data(), bias.data(), c.data(), s.n);
+    benchmark::DoNotOptimize(c.data());
+  }
+  set_flops(state, 2.0 * s.m * s.n * s.k);
+}
+
+void gemm_bf16(benchmark::State& state, const KernelSet* k, GemmShape s) {
+  const auto a = random_values(s.m * s.k, 1), b = random_values(s.n * s.k, 2), bias = random_values(s.n, 3);
+  std::vector<uint16_t> packed(static_cast<size_t>(packed_size_bf16(s.n, s.k)));
+  std::vector<float> c(s.m * s.n);
+  pack_weights_bf16(s.n, s.k, b.data(), s.k, packed.data());
+  for (auto _ : state) {
+    k->gemm_packed_bf16(s.m, s.n, s.k, a.data(), s.k, packed.data(), bias.data(), c.data(), s.n);
     benchmark::DoNotOptimize(c.data());
   }
   set_flops(state, 2.0 * s.m * s.n * s.k);
@@ -113,8 +115,10 @@ void register_all() {
   for (const KernelSet* k : supported()) {
     const std::string set = k->name;
     for (const GemmShape& s : kGemmShapes) {
-      benchmark::RegisterBenchmark(("gemm/" + set + "/" + s.name).c_str(), gemm, k, s);
       benchmark::RegisterBenchmark(("gemm_packed/" + set + "/" + s.name).c_str(), gemm_packed, k, s);
+      if (k->gemm_packed_bf16) {
+        benchmark::RegisterBenchmark(("gemm_bf16/" + set + "/" + s.name).c_str(), gemm_bf16, k, s);
+      }
     }
     // rarm-tiny's encoder (69 tokens, head 64), ViT-S/16 (201 tokens) and one comparator pair (80 × 80).
     benchmark::RegisterBenchmark(("attention/" + set + "/tiny_encoder").c_str(), attention, k, 69, 69, 64);

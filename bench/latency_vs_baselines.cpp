@@ -9,6 +9,7 @@
 //       [--work DIR]
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -78,6 +79,7 @@ Options parse(int argc, char** argv) {
     else if (flag == "--work") o.work = value;
     else if (flag == "--self") o.self_model = value;
     else if (flag == "--json") o.self_json = value;
+    else if (flag == "--bf16") o.plan.bf16 = value == "1";
     else fail(ErrorCode::kArgument, "unknown option ", flag);
   }
   RARM_CHECK(o.plan.threads >= 1 && o.plan.runs >= 1, ErrorCode::kArgument, "--threads and --runs must be >= 1");
@@ -128,11 +130,16 @@ json run_measurement(const std::string& label, const std::string& command, const
 json machine_info(const Options& o) {
   std::string cpu = command_output("grep -m1 'model name' /proc/cpuinfo | cut -d: -f2");
   while (!cpu.empty() && cpu.front() == ' ') cpu.erase(cpu.begin());
+  // Peak: every thread runs the FMA loop at once; the best of five tries, as other load only lowers it.
   ThreadPool pool(o.plan.threads);
-  std::vector<double> per_thread(o.plan.threads);
-  pool.parallel_for(o.plan.threads, [&](int64_t t) { per_thread[t] = kernels::active().measure_peak_gflops(0.5); });
   double peak = 0;
-  for (double g : per_thread) peak += g;
+  for (int attempt = 0; attempt < 5; ++attempt) {
+    std::vector<double> per_thread(o.plan.threads);
+    pool.parallel_for(o.plan.threads, [&](int64_t t) { per_thread[t] = kernels::active().measure_peak_gflops(0.2); });
+    double total = 0;
+    for (double g : per_thread) total += g;
+    peak = std::max(peak, total);
+  }
   std::time_t now = std::time(nullptr);
   char date[32];
   std::strftime(date, sizeof date, "%Y-%m-%d %H:%M UTC", std::gmtime(&now));
@@ -167,6 +174,14 @@ std::string ratio(double peer, double ours) {
   return buf;
 }
 
+double max_abs_diff(const json& run, const json& reference) {
+  if (!run.contains("step_scores") || !reference.contains("step_scores")) return -1;
+  const std::vector<float> a = run["step_scores"], b = reference["step_scores"];
+  double worst = 0;
+  for (size_t i = 0; i < std::min(a.size(), b.size()); ++i) worst = std::max(worst, double{std::abs(a[i] - b[i])});
+  return worst;
+}
+
 std::string markdown(const json& report, const Options& o) {
   const json& m = report["machine"];
   std::ostringstream md;
@@ -199,8 +214,9 @@ std::string markdown(const json& report, const Options& o) {
        << cell(100.0 * gflops / m["peak_gflops"].get<double>()) << " % of the measured peak.\n";
     for (const json& r : config["runs"]) {
       if (r.contains("max_abs_diff_vs_fp32")) {
-        md << r["runtime"].get<std::string>() << ": step scores within " << r["max_abs_diff_vs_fp32"].get<double>()
-           << " of PyTorch fp32.\n";
+        const std::string name = r["runtime"].get<std::string>();
+        md << name << ": step scores within " << r["max_abs_diff_vs_fp32"].get<double>() << " of "
+           << (name.rfind("rarm", 0) == 0 ? "rarm" : "PyTorch") << " fp32.\n";
       }
     }
     md << "\n";
@@ -214,10 +230,9 @@ std::string markdown(const json& report, const Options& o) {
         md << " | failed: " << r["error"].get<std::string>() << " | | | | |\n";
         continue;
       }
-      std::string steps;
-      for (auto it = r["step_ms"].begin(); it != r["step_ms"].end(); ++it) {
-        steps += (steps.empty() ? "" : ", ") + (it.key() == "-" ? std::string() : "M=" + it.key() + ": ") +
-                 cell(it.value().get<double>());
+      std::string steps = r["step_ms"].contains("-") ? cell(r["step_ms"]["-"].get<double>()) : "";
+      for (int refs : o.plan.refs) {
+        if (step(r, refs) >= 0) steps += (steps.empty() ? "M=" : ", M=") + std::to_string(refs) + ": " + cell(step(r, refs));
       }
       md << " | " << cell(number(r, "encoder_ms")) << " | " << cell(number(r, "encoder_batch8_ms_per_frame"))
          << " | " << steps << " | " << cell(number(r, "peak_rss_mb")) << " | "
@@ -250,6 +265,13 @@ int run(const Options& o) {
     json runs = json::array();
     runs.push_back(run_measurement("rarm " + name, quote(exe) + " --self " + quote(ckpt) + common + " --json " +
                                                        quote(out + "-rarm.json"), out + "-rarm.json"));
+    if (kernels::active().gemm_packed_bf16) {
+      json bf16 = run_measurement("rarm bf16 " + name, quote(exe) + " --self " + quote(ckpt) + common +
+                                                           " --bf16 1 --json " + quote(out + "-rarm-bf16.json"),
+                                  out + "-rarm-bf16.json");
+      bf16["max_abs_diff_vs_fp32"] = max_abs_diff(bf16, runs[0]);
+      runs.push_back(bf16);
+    }
     if (wants(o, "torch")) {
       for (const char* dtype : {"fp32", "bf16"}) {
         const std::string json_path = out + "-torch-" + dtype + ".json";
@@ -265,7 +287,7 @@ int run(const Options& o) {
                         {"error", "not installed: run `npm ci --ignore-scripts` in bench/peers"}});
       } else {
         const std::string export_cmd = python() + " " + quote(peers + "/onnx_export.py") + " --model " + quote(ckpt) +
-                                       " --out " + quote(onnx_dir) + " --refs " + join(o.plan.refs) + " >&2";
+                                       " --out " + quote(onnx_dir) + " >&2";
         const std::string ort_cmd = "node " + quote(peers + "/ort_peer.js") + " --dir " + quote(onnx_dir) + common +
                                     " --json " + quote(json_path);
         runs.push_back(run_measurement("onnxruntime " + name, export_cmd + " && " + ort_cmd, json_path));

@@ -49,7 +49,9 @@ double peak_rss_mb() {
 }  // namespace
 
 nlohmann::json measure_rarm(const std::string& path, const LatencyPlan& plan) {
-  const auto model = Model::load(path);
+  LoadOptions options;
+  options.precision = plan.bf16 ? Precision::kBF16 : Precision::kF32;
+  const auto model = Model::load(path, options);
   const detail::ModelImpl& m = model->impl();
   const ModelConfig& c = m.config;
   ThreadPool pool(plan.threads);
@@ -61,7 +63,7 @@ nlohmann::json measure_rarm(const std::string& path, const LatencyPlan& plan) {
   std::vector<const float*> batch;
   for (int f = 0; f < 8; ++f) batch.push_back(pixels.row(f).data());
 
-  nlohmann::json out = {{"runtime", "rarm"}, {"version", RARM_VERSION_STRING}, {"model", path},
+  nlohmann::json out = {{"runtime", plan.bf16 ? "rarm-bf16" : "rarm"}, {"version", RARM_VERSION_STRING}, {"model", path},
                         {"threads", plan.threads}, {"runs", plan.runs}, {"isa", active_isa()}};
   out["encoder_ms"] = median_ms(plan.runs, [&] { m.encode_preprocessed({batch[0]}, pool); });
   const double batch8_ms = median_ms(plan.runs, [&] { m.encode_preprocessed(batch, pool); }) / 8;
@@ -83,16 +85,19 @@ nlohmann::json measure_rarm(const std::string& path, const LatencyPlan& plan) {
     std::vector<float> labels(M), thresholds(M, 0.0f);
     for (int j = 0; j < M; ++j) labels[j] = M > 1 ? static_cast<float>(j) / (M - 1) : 0.0f;
     ProgressGate gate(labels, thresholds, RewardMode::kBinary);
+    std::vector<float> row;
     out["step_ms"][std::to_string(M)] = median_ms(plan.runs, [&] {
       const std::vector<Mat> pooled = m.encode_preprocessed({batch[0]}, pool);
       std::vector<const Mat*> clip;
       for (const Mat& e : earlier) clip.push_back(&e);
       clip.push_back(&pooled.front());
       const QueryClip query = detail::encode_query_clip(m, clip, pool);
-      const std::vector<float> row = m.comparator.score_all(query, refs, pool);
+      m.comparator.score_all(query, refs, pool, row);
       Step step;
       gate.score(row.data(), step);
     });
+    // The same inputs in every run (fixed seed), so the driver can compare precisions score by score.
+    if (M == plan.refs.front()) out["step_scores"] = row;
   }
   out["peak_rss_mb"] = peak_rss_mb();
   return out;

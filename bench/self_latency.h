@@ -10,6 +10,7 @@
 namespace rarm::bench {
 
 struct LatencyPlan {
+  bool bf16 = false;  ///< rarm's bf16 linear layers (Precision::kBF16)
   int threads = 2;
   std::vector<int> refs = {64, 128, 256};
   int runs = 7;

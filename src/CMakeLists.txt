@@ -4,9 +4,11 @@
 set(RARM_KERNEL_SETS generic)
 set(RARM_KERNEL_FLAGS_generic "")
 if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")
-  list(APPEND RARM_KERNEL_SETS avx2 avx512)
+  list(APPEND RARM_KERNEL_SETS avx2 avx512 avx512bf16)
   set(RARM_KERNEL_FLAGS_avx2 -mavx2 -mfma -mf16c)
   set(RARM_KERNEL_FLAGS_avx512 -mavx512f -mavx512bw -mavx512dq -mavx512vl -mavx2 -mfma -mf16c)
+  # The AVX-512 set plus the bf16 dot product (Zen 4 and later, Cooper Lake, Sapphire Rapids).
+  set(RARM_KERNEL_FLAGS_avx512bf16 ${RARM_KERNEL_FLAGS_avx512} -mavx512bf16)
 endif()
 set(RARM_KERNEL_OBJECTS)
 foreach(set ${RARM_KERNEL_SETS})
@@ -16,7 +18,7 @@ foreach(set ${RARM_KERNEL_SETS})
   target_compile_definitions(rarm_kernels_${set} PRIVATE RARM_ISA_NS=${set} RARM_EIGEN_NS=Eigen_${set}
                              EIGEN_DONT_PARALLELIZE)
   target_compile_options(rarm_kernels_${set} PRIVATE ${RARM_KERNEL_FLAGS_${set}})
-  if(set STREQUAL "avx512" AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  if(set MATCHES "^avx512" AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
     # GCC 12 reports its own avx512fintrin.h masks as maybe-uninitialized when Eigen's packets inline.
     target_compile_options(rarm_kernels_${set} PRIVATE -Wno-maybe-uninitialized)
   endif()

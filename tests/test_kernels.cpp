@@ -2,6 +2,7 @@
 // Every kernel set this CPU runs against naive double-precision loops: odd sizes, rows wider than their
 // contents (leading dimension > columns) and pointers one float off any alignment.
 #include <cmath>
+#include <cstring>
 #include <random>
 #include <string>
 #include <vector>
@@ -45,31 +46,6 @@ class Kernels : public ::testing::TestWithParam<const KernelSet*> {
   const KernelSet& k() const { return *GetParam(); }
 };
 
-TEST_P(Kernels, GemmMatchesNaiveForOddShapes) {
-  for (int64_t m : {1, 3, 17, 33}) {
-    for (int64_t n : {1, 5, 31, 70}) {
-      for (int64_t depth : {1, 7, 65, 130}) {
-        const Strided a(m, depth, 1), b(n, depth, 2);
-        Strided c(m, n, 3);
-        const std::vector<float> bias = random_vector(n + 1, 4);
-        const float* bias_ptr = (m + n) % 2 ? bias.data() + 1 : nullptr;  // with and without bias
-        const Strided untouched = c;
-        k().gemm_nt(m, n, depth, a.data(), a.ld, b.data(), b.ld, bias_ptr, c.data(), c.ld);
-        for (int64_t r = 0; r < m; ++r) {
-          for (int64_t o = 0; o < n; ++o) {
-            double want = bias_ptr ? bias_ptr[o] : 0.0;
-            for (int64_t i = 0; i < depth; ++i) want += double{a.at(r, i)} * b.at(o, i);
-            ASSERT_NEAR(c.at(r, o), want, 1e-5 * (1.0 + std::sqrt(double(depth)) * 3))
-                << k().name << " m " << m << " n " << n << " k " << depth;
-          }
-          // The padding between rows is not written.
-          for (int64_t pad = n; pad < c.ld && r + 1 < m; ++pad) ASSERT_EQ(c.at(r, pad), untouched.at(r, pad));
-        }
-      }
-    }
-  }
-}
-
 TEST_P(Kernels, PackedGemmMatchesNaiveForOddShapes) {
   // Row counts across the micro-kernel's row tiles, widths across the 16-column panels.
   for (int64_t m : {1, 5, 12, 13, 32}) {
@@ -95,6 +71,73 @@ TEST_P(Kernels, PackedGemmMatchesNaiveForOddShapes) {
       }
     }
   }
+}
+
+float bf16_value(uint16_t bits) {
+  const uint32_t wide = static_cast<uint32_t>(bits) << 16;
+  float f;
+  std::memcpy(&f, &wide, sizeof f);
+  return f;
+}
+
+TEST_P(Kernels, Bf16GemmIsExactOnBf16InputsAndNearOnOthers) {
+  if (!k().gemm_packed_bf16) GTEST_SKIP() << k().name << " has no bf16 GEMM";
+  // Depths across the 16-pair conversion step, odd ones (a zero-padded last pair) and across the 512-pair
+  // chunk (the output accumulates over chunks).
+  for (int64_t m : {1, 7, 12, 13, 32}) {
+    for (int64_t n : {1, 16, 17, 40}) {
+      for (int64_t depth : {1, 31, 33, 64, 1100}) {
+        Strided a(m, depth, 41), w(n, depth, 42);
+        const Strided a_float = a;
+        for (int64_t r = 0; r < m; ++r) {
+          for (int64_t c = 0; c < depth; ++c) a.at(r, c) = bf16_value(to_bf16(a.at(r, c)));
+        }
+        std::vector<uint16_t> packed(static_cast<size_t>(packed_size_bf16(n, depth)));
+        pack_weights_bf16(n, depth, w.data(), w.ld, packed.data());
+        const std::vector<float> bias = random_vector(n, 43);
+        Strided c(m, n, 44), c_float(m, n, 45);
+        k().gemm_packed_bf16(m, n, depth, a.data(), a.ld, packed.data(), bias.data(), c.data(), c.ld);
+        k().gemm_packed_bf16(m, n, depth, a_float.data(), a_float.ld, packed.data(), nullptr, c_float.data(),
+                             c_float.ld);
+        for (int64_t r = 0; r < m; ++r) {
+          for (int64_t o = 0; o < n; ++o) {
+            // bf16 × bf16 products are exact in f32, so only the f32 sums round.
+            double exact = bias[o], magnitude = 0, unrounded = 0;
+            for (int64_t i = 0; i < depth; ++i) {
+              const double wi = bf16_value(to_bf16(w.at(o, i)));
+              exact += double{a.at(r, i)} * wi;
+              unrounded += double{a_float.at(r, i)} * w.at(o, i);
+              magnitude += std::abs(double{a_float.at(r, i)} * w.at(o, i));
+            }
+            ASSERT_NEAR(c.at(r, o), exact, 1e-5 * (1.0 + std::sqrt(double(depth)) * 3))
+                << k().name << " m " << m << " n " << n << " k " << depth;
+            // Unrounded inputs: bf16 keeps 8 significant bits, so each operand is off by at most 2^-8 relative
+            // and each product by 2^-7.
+            ASSERT_NEAR(c_float.at(r, o), unrounded, magnitude / 128 + 1e-5) << k().name << " k " << depth;
+          }
+        }
+      }
+    }
+  }
+}
+
+TEST(Packing, Bf16RoundsToNearestEven) {
+  EXPECT_EQ(to_bf16(1.0f), 0x3f80);
+  EXPECT_EQ(to_bf16(bf16_value(0x3f80) + std::ldexp(1.0f, -8)), 0x3f80);  // tie, even stays
+  EXPECT_EQ(to_bf16(bf16_value(0x3f81) + std::ldexp(1.0f, -8)), 0x3f82);  // tie, odd rounds up
+  EXPECT_EQ(to_bf16(-2.5f), 0xc020);
+  EXPECT_TRUE(std::isnan(bf16_value(to_bf16(std::nanf("")))));
+  const float w[2 * 3] = {1, 2, 3, 4, 5, 6};  // [n = 2, k = 3]: two input pairs, the second padded
+  std::vector<uint16_t> packed(static_cast<size_t>(packed_size_bf16(2, 3)), 0xffff);
+  ASSERT_EQ(packed.size(), 16u * 4u);
+  pack_weights_bf16(2, 3, w, 3, packed.data());
+  EXPECT_EQ(bf16_value(packed[0]), 1.0f);   // output 0, inputs 0 and 1
+  EXPECT_EQ(bf16_value(packed[1]), 2.0f);
+  EXPECT_EQ(bf16_value(packed[2]), 4.0f);   // output 1
+  EXPECT_EQ(bf16_value(packed[3]), 5.0f);
+  EXPECT_EQ(packed[4], 0);                   // output 2 does not exist
+  EXPECT_EQ(bf16_value(packed[32]), 3.0f);  // second pair: input 2, then padding
+  EXPECT_EQ(packed[33], 0);
 }
 
 TEST(Packing, PanelsAreKMajorAndZeroPadded) {

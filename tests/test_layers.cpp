@@ -2,11 +2,13 @@
 // The building blocks against naive double-precision loops and hand-made cases.
 #include <cmath>
 #include <cstring>
+#include <memory>
 #include <random>
 
 #include <gtest/gtest.h>
 
 #include "model/layers.h"
+#include "rarm/error.h"
 #include "model/pooling.h"
 #include "model/rope.h"
 
@@ -24,9 +26,11 @@ Mat random_matrix(int rows, int cols, unsigned seed) {
 float max_abs_diff(const Mat& a, const Mat& b) { return (a - b).cwiseAbs().maxCoeff(); }
 
 TEST(Layers, LinearMatchesNaiveLoopAndIsThreadCountInvariant) {
-  // 77 rows: two full row chunks and a ragged one.
+  // 77 rows: two full row tiles and a ragged one.
   const Mat x = random_matrix(77, 19, 1);
-  Linear layer{random_matrix(13, 19, 2), random_matrix(1, 13, 3), {}};
+  Linear layer{random_matrix(13, 19, 2), random_matrix(1, 13, 3), {}, {}};
+  EXPECT_THROW(linear(x, layer, *std::make_unique<Mat>(), *std::make_unique<ThreadPool>(1)), Error);
+  layer.pack();
   Mat naive(77, 13);
   for (int r = 0; r < 77; ++r) {
     for (int o = 0; o < 13; ++o) {
@@ -41,6 +45,10 @@ TEST(Layers, LinearMatchesNaiveLoopAndIsThreadCountInvariant) {
   linear(x, layer, y2, two);
   EXPECT_LT(max_abs_diff(y1, naive), 1e-4f);
   EXPECT_EQ(0, std::memcmp(y1.data(), y2.data(), y1.size() * sizeof(float)));
+  // A row comes out the same whatever rows surround it (stacked sequences are computed as if alone).
+  Mat alone;
+  linear(x.middleRows(40, 5), layer, alone, two);
+  EXPECT_EQ(0, std::memcmp(alone.data(), y1.row(40).data(), alone.size() * sizeof(float)));
   const RowVec bias = layer.bias;
   layer.bias.resize(0);  // a layer without bias
   linear(x, layer, y1, one);

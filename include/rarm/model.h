@@ -25,8 +25,17 @@ enum class FileAccess {
   kRead,  ///< read into memory
 };
 
+/// Arithmetic of the linear layers (every projection and MLP; attention and norms stay f32).
+enum class Precision {
+  kF32,   ///< f32 throughout: matches the PyTorch reference to the golden tolerance
+  kBF16,  ///< bf16 inputs and weights, f32 accumulation (AVX512-BF16): faster, scores within ~1e-2
+};
+
 struct LoadOptions {
   FileAccess access = FileAccess::kAuto;
+  /// kBF16 throws rarm::Error(kArgument) on a CPU without AVX512-BF16 (or with $RARM_ISA set to another
+  /// kernel set).
+  Precision precision = Precision::kF32;
 };
 
 /// One tensor of the checkpoint as stored in the file.
@@ -50,6 +59,7 @@ class Model {
   Model& operator=(const Model&) = delete;
 
   const ModelConfig& config() const noexcept;
+  Precision precision() const noexcept;
   const std::string& path() const noexcept;
   /// Number of stored parameters (LoRA adapters included, the unused mask token excluded).
   int64_t parameter_count() const noexcept;

@@ -14,6 +14,7 @@ namespace generic { extern const KernelSet kKernels; }
 #if defined(RARM_HAVE_X86_SETS)
 namespace avx2 { extern const KernelSet kKernels; }
 namespace avx512 { extern const KernelSet kKernels; }
+namespace avx512bf16 { extern const KernelSet kKernels; }
 #endif
 
 namespace {
@@ -26,6 +27,7 @@ std::vector<const KernelSet*> runnable_sets() {
   if (__builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
       __builtin_cpu_supports("avx512dq") && __builtin_cpu_supports("avx512vl")) {
     sets.push_back(&avx512::kKernels);
+    if (__builtin_cpu_supports("avx512bf16")) sets.push_back(&avx512bf16::kKernels);
   }
 #endif
   return sets;
@@ -52,6 +54,21 @@ void pack_weights(int64_t n, int64_t k, const float* w, int64_t ldw, float* pack
       for (int64_t l = 0; l < kPanelWidth; ++l) {
         const int64_t row = p * kPanelWidth + l;
         *packed++ = row < n ? w[row * ldw + q] : 0.0f;
+      }
+    }
+  }
+}
+
+void pack_weights_bf16(int64_t n, int64_t k, const float* w, int64_t ldw, uint16_t* packed) {
+  const int64_t pairs = (k + 1) / 2;
+  for (int64_t p = 0; p * kPanelWidth < n; ++p) {
+    for (int64_t q = 0; q < pairs; ++q) {
+      for (int64_t l = 0; l < kPanelWidth; ++l) {
+        const int64_t row = p * kPanelWidth + l;
+        for (int64_t e = 0; e < 2; ++e) {
+          const int64_t col = 2 * q + e;
+          *packed++ = row < n && col < k ? to_bf16(w[row * ldw + col]) : 0;
+        }
       }
     }
   }

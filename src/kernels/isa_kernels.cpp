@@ -36,13 +36,6 @@ using View = Eigen::Map<Mat, Eigen::Unaligned, Strided>;
 using ConstRow = Eigen::Map<const Eigen::Array<float, 1, Eigen::Dynamic>>;
 using Row = Eigen::Map<Eigen::Array<float, 1, Eigen::Dynamic>>;
 
-void gemm_nt(int64_t m, int64_t n, int64_t k, const float* a, int64_t lda, const float* b, int64_t ldb,
-             const float* bias, float* c, int64_t ldc) {
-  View out(c, m, n, Strided(ldc));
-  out.noalias() = ConstView(a, m, k, Strided(lda)) * ConstView(b, n, k, Strided(ldb)).transpose();
-  if (bias) out.rowwise() += ConstRow(bias, n).matrix();
-}
-
 // Independent accumulators: enough to cover the FMA latency times the number of FMA ports.
 constexpr int kChains = 12;
 
@@ -127,6 +120,84 @@ void gemm_packed(int64_t m, int64_t n, int64_t k, const float* a, int64_t lda, c
     panel_rows<kRows>(m, k, a, lda, packed + p * kPanelWidth * k, bias ? bias + col : nullptr, cols, c + col, ldc);
   }
 }
+
+#if defined(__AVX512BF16__)
+// The bf16 GEMM: like gemm_packed, with each 32-bit lane of a vpdpbf16ps step adding the products of one
+// input pair, so a step does twice the work of an f32 FMA. Rows of a are rounded to bf16 pairs in
+// chunks small enough for the stack; the output accumulates across chunks.
+constexpr int kBf16Rows = 12;
+constexpr int64_t kPairChunk = 512;
+
+inline uint32_t bf16_pair(float lo, float hi) {
+  return static_cast<uint32_t>(to_bf16(lo)) | static_cast<uint32_t>(to_bf16(hi)) << 16;
+}
+
+template <int Rows>
+void bf16_tile(int64_t pairs, const uint32_t* a, const uint16_t* panel, const float* bias, int64_t cols,
+               bool accumulate, float* c, int64_t ldc) {
+  __m512 acc[Rows];
+  for (int r = 0; r < Rows; ++r) acc[r] = _mm512_setzero_ps();
+  for (int64_t q = 0; q < pairs; ++q) {
+    const __m512bh w = reinterpret_cast<__m512bh>(_mm512_loadu_si512(panel + q * 2 * kPanelWidth));
+    for (int r = 0; r < Rows; ++r) {
+      const __m512bh x = reinterpret_cast<__m512bh>(_mm512_set1_epi32(static_cast<int>(a[r * kPairChunk + q])));
+      acc[r] = _mm512_dpbf16_ps(acc[r], x, w);
+    }
+  }
+  alignas(64) float tile[kPanelWidth];
+  for (int r = 0; r < Rows; ++r) {
+    _mm512_store_ps(tile, acc[r]);
+    float* out = c + r * ldc;
+    for (int64_t l = 0; l < cols; ++l) {
+      out[l] = accumulate ? out[l] + tile[l] : (bias ? tile[l] + bias[l] : tile[l]);
+    }
+  }
+}
+
+template <int Rows>
+void bf16_tile_rows(int rows, int64_t pairs, const uint32_t* a, const uint16_t* panel, const float* bias,
+                    int64_t cols, bool accumulate, float* c, int64_t ldc) {
+  if constexpr (Rows > 1) {
+    if (rows < Rows) return bf16_tile_rows<Rows - 1>(rows, pairs, a, panel, bias, cols, accumulate, c, ldc);
+  }
+  bf16_tile<Rows>(pairs, a, panel, bias, cols, accumulate, c, ldc);
+}
+
+void gemm_packed_bf16(int64_t m, int64_t n, int64_t k, const float* a, int64_t lda, const uint16_t* packed,
+                      const float* bias, float* c, int64_t ldc) {
+  const int64_t pairs = (k + 1) / 2;
+  alignas(64) uint32_t a16[kBf16Rows * kPairChunk];
+  for (int64_t i0 = 0; i0 < m; i0 += kBf16Rows) {
+    const int rows = static_cast<int>(std::min<int64_t>(kBf16Rows, m - i0));
+    for (int64_t q0 = 0; q0 < pairs; q0 += kPairChunk) {
+      const int64_t chunk = std::min(kPairChunk, pairs - q0);
+      for (int r = 0; r < rows; ++r) {
+        const float* row = a + (i0 + r) * lda;
+        uint32_t* dst = a16 + r * kPairChunk;
+        int64_t q = 0;
+        // 32 floats → 16 pairs at once; in element order the bf16 results are exactly the pair layout.
+        for (; q + 16 <= chunk && 2 * (q0 + q) + 32 <= k; q += 16) {
+          const float* src = row + 2 * (q0 + q);
+          _mm512_storeu_si512(dst + q, reinterpret_cast<__m512i>(
+                                           _mm512_cvtne2ps_pbh(_mm512_loadu_ps(src + 16), _mm512_loadu_ps(src))));
+        }
+        for (; q < chunk; ++q) {
+          const int64_t col = 2 * (q0 + q);
+          dst[q] = bf16_pair(row[col], col + 1 < k ? row[col + 1] : 0.0f);
+        }
+      }
+      for (int64_t p = 0; p * kPanelWidth < n; ++p) {
+        const int64_t col = p * kPanelWidth;
+        bf16_tile_rows<kBf16Rows>(rows, chunk, a16, packed + (p * pairs + q0) * 2 * kPanelWidth,
+                                  bias ? bias + col : nullptr, std::min(kPanelWidth, n - col), q0 > 0,
+                                  c + i0 * ldc + col, ldc);
+      }
+    }
+  }
+}
+#else
+constexpr auto gemm_packed_bf16 = nullptr;
+#endif
 
 // Σ term(x[i]) in an order fixed by n alone. Eigen's own reductions start at the first aligned element,
 // so their rounding would change with where the allocator put the row.
@@ -252,7 +323,7 @@ double measure_peak_gflops(double seconds) {
 }  // namespace
 
 extern const KernelSet kKernels;
-const KernelSet kKernels = {RARM_STRINGIFY(RARM_ISA_NS), gemm_nt, gemm_packed, layer_norm, gelu, add_scaled,
+const KernelSet kKernels = {RARM_STRINGIFY(RARM_ISA_NS), gemm_packed, gemm_packed_bf16, layer_norm, gelu, add_scaled,
                             rope, attention, measure_peak_gflops};
 
 }  // namespace rarm::kernels::RARM_ISA_NS

@@ -6,6 +6,7 @@
 #pragma once
 
 #include <cstdint>
+#include <cstring>
 #include <string>
 #include <vector>
 
@@ -34,17 +35,34 @@ inline int64_t packed_size(int64_t n, int64_t k) { return (n + kPanelWidth - 1) 
 /// (panel p, input q: the 16 values w[16p .. 16p+15, q], zero past n), so a GEMM streams it contiguously.
 void pack_weights(int64_t n, int64_t k, const float* w, int64_t ldw, float* packed);
 
+/// Rounds to the nearest bfloat16 (ties to even) and returns its bits; NaN stays NaN.
+inline uint16_t to_bf16(float x) {
+  uint32_t bits;
+  std::memcpy(&bits, &x, sizeof bits);
+  if ((bits & 0x7fffffffu) > 0x7f800000u) return static_cast<uint16_t>((bits >> 16) | 0x40u);  // quiet NaN
+  bits += 0x7fffu + ((bits >> 16) & 1u);
+  return static_cast<uint16_t>(bits >> 16);
+}
+/// uint16_t values `pack_weights_bf16` writes for an [n, k] weight.
+inline int64_t packed_size_bf16(int64_t n, int64_t k) {
+  return (n + kPanelWidth - 1) / kPanelWidth * kPanelWidth * ((k + 1) / 2 * 2);
+}
+/// pack_weights in bfloat16 for AVX512-BF16's pairwise dot product: panel p, input pair q holds, for each of
+/// its 16 outputs o, bf16(w[o, 2q]) then bf16(w[o, 2q + 1]) (zero past n and k).
+void pack_weights_bf16(int64_t n, int64_t k, const float* w, int64_t ldw, uint16_t* packed);
+
 /// Largest head dimension the fused attention accepts (its accumulator tile lives on the stack).
 constexpr int64_t kMaxHeadDim = 256;
 
 struct KernelSet {
-  const char* name;  ///< "generic", "avx2", "avx512"
-  /// c = a·bᵀ (+ bias per column when bias is not null); a [m, k], b [n, k], c [m, n].
-  void (*gemm_nt)(int64_t m, int64_t n, int64_t k, const float* a, int64_t lda, const float* b,
-                  int64_t ldb, const float* bias, float* c, int64_t ldc);
-  /// c = a·wᵀ (+ bias) with w given packed by pack_weights; a [m, k], c [m, n].
+  const char* name;  ///< "generic", "avx2", "avx512", "avx512bf16"
+  /// c = a·wᵀ (+ bias per column when not null) with w [n, k] packed by pack_weights; a [m, k], c [m, n].
   void (*gemm_packed)(int64_t m, int64_t n, int64_t k, const float* a, int64_t lda, const float* packed,
                       const float* bias, float* c, int64_t ldc);
+  /// gemm_packed with bfloat16 operands and f32 accumulation: a is rounded to bf16 on the fly, w packed by
+  /// pack_weights_bf16. Null in sets without AVX512-BF16.
+  void (*gemm_packed_bf16)(int64_t m, int64_t n, int64_t k, const float* a, int64_t lda,
+                           const uint16_t* packed, const float* bias, float* c, int64_t ldc);
   /// Row-wise LayerNorm with biased variance; out may equal x (same leading dimension).
   void (*layer_norm)(int64_t rows, int64_t cols, const float* x, int64_t ldx, const float* gamma,
                      const float* beta, float eps, float* out, int64_t ldo);

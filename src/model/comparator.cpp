@@ -99,14 +99,14 @@ void Comparator::score_all(const QueryClip& query, const std::vector<const Refer
     args.scale = 1.0f / std::sqrt(static_cast<float>(head_dim));
     kernel.attention(args);
   });
-  // Segmented by pair, so each score is bit-identical to score() of that pair alone.
-  linear(a, weights_.o, z, pool, n);
+  // linear() computes each row as if alone, so every score is bit-identical to score() of its pair.
+  linear(a, weights_.o, z, pool);
   h.resize(z.rows(), z.cols());
   pool.parallel_for(M, [&](int64_t j) {
     add_residual_rows(z, j * n, query.x);
     layer_norm_rows(z, j * n, n, weights_.norm_z, h);
   });
-  linear(h, weights_.down, u, pool, n);
+  linear(h, weights_.down, u, pool);
   gelu(u);
   scores.resize(M);
   for (int64_t j = 0; j < M; ++j) scores[j] = head(u, j * n, n);

@@ -8,30 +8,48 @@
 
 namespace rarm {
 namespace {
-// Rows per task of a threaded GEMM. Fixed, so a row's result never depends on the thread count.
-constexpr int64_t kRowChunk = 32;
+// Tile of one threaded GEMM task. Any tiling gives bit-identical results (each output element is one
+// fixed-order dot product), so tiles are sized for balance across threads and cache reuse only.
+constexpr int64_t kRowTile = 32;
+constexpr int64_t kColumnTile = 4 * kernels::kPanelWidth;
+// Query rows per attention task; every query row's softmax is independent of the others.
+constexpr int64_t kQueryRowTile = 16;
 }  // namespace
 
-void Linear::pack() {
-  packed.resize(static_cast<size_t>(kernels::packed_size(weight.rows(), weight.cols())));
-  kernels::pack_weights(weight.rows(), weight.cols(), weight.data(), weight.cols(), packed.data());
+void Linear::pack(Precision precision) {
+  packed.clear();
+  packed_bf16.clear();
+  if (precision == Precision::kBF16) {
+    packed_bf16.resize(static_cast<size_t>(kernels::packed_size_bf16(weight.rows(), weight.cols())));
+    kernels::pack_weights_bf16(weight.rows(), weight.cols(), weight.data(), weight.cols(), packed_bf16.data());
+  } else {
+    packed.resize(static_cast<size_t>(kernels::packed_size(weight.rows(), weight.cols())));
+    kernels::pack_weights(weight.rows(), weight.cols(), weight.data(), weight.cols(), packed.data());
+  }
 }
 
-void linear(const Mat& x, const Linear& layer, Mat& out, ThreadPool& pool, int64_t segment_rows) {
-  const int64_t n = x.rows(), segment = segment_rows > 0 ? segment_rows : std::max<int64_t>(n, 1);
-  out.resize(n, layer.out_dim());
+void linear(const Mat& x, const Linear& layer, Mat& out, ThreadPool& pool) {
+  const bool bf16 = !layer.packed_bf16.empty();
+  RARM_CHECK((bf16 || !layer.packed.empty()) && x.cols() == layer.in_dim(), ErrorCode::kInternal,
+             "linear: input has ", x.cols(), " columns for a layer of ", layer.in_dim(),
+             bf16 || !layer.packed.empty() ? "" : " that was never packed");
+  RARM_CHECK(!bf16 || kernels::active().gemm_packed_bf16, ErrorCode::kInternal,
+             "linear: bf16 weights but kernel set '", kernels::active().name, "' has no bf16 GEMM");
+  const int64_t m = x.rows(), n = layer.out_dim();
+  out.resize(m, n);
   const kernels::KernelSet& k = kernels::active();
   const float* bias = layer.bias.size() ? layer.bias.data() : nullptr;
-  const int64_t chunks_per_segment = (segment + kRowChunk - 1) / kRowChunk;
-  pool.parallel_for(n / segment * chunks_per_segment, [&](int64_t task) {
-    const int64_t s = task / chunks_per_segment, c = task % chunks_per_segment;
-    const int64_t r0 = s * segment + c * kRowChunk, rows = std::min(kRowChunk, segment - c * kRowChunk);
-    if (layer.packed.empty()) {
-      k.gemm_nt(rows, out.cols(), x.cols(), x.row(r0).data(), x.cols(), layer.weight.data(),
-                layer.weight.cols(), bias, out.row(r0).data(), out.cols());
+  const int64_t row_tiles = (m + kRowTile - 1) / kRowTile, column_tiles = (n + kColumnTile - 1) / kColumnTile;
+  pool.parallel_for(row_tiles * column_tiles, [&](int64_t task) {
+    const int64_t r0 = task / column_tiles * kRowTile, c0 = task % column_tiles * kColumnTile;
+    const int64_t rows = std::min(kRowTile, m - r0), cols = std::min(kColumnTile, n - c0);
+    if (bf16) {
+      const int64_t depth = (x.cols() + 1) / 2 * 2;  // bf16 panels hold whole input pairs
+      k.gemm_packed_bf16(rows, cols, x.cols(), x.row(r0).data(), x.cols(), layer.packed_bf16.data() + c0 * depth,
+                         bias ? bias + c0 : nullptr, out.row(r0).data() + c0, out.cols());
     } else {
-      k.gemm_packed(rows, out.cols(), x.cols(), x.row(r0).data(), x.cols(), layer.packed.data(), bias,
-                    out.row(r0).data(), out.cols());
+      k.gemm_packed(rows, cols, x.cols(), x.row(r0).data(), x.cols(), layer.packed.data() + c0 * x.cols(),
+                    bias ? bias + c0 : nullptr, out.row(r0).data() + c0, out.cols());
     }
   });
 }
@@ -72,19 +90,21 @@ void attention(const Mat& q, const Mat& k, const Mat& v, int heads, Mat& out, Th
   const int64_t n = q.rows() / sequences, m = k.rows() / sequences;
   const kernels::KernelSet& kernel = kernels::active();
   out.resize(q.rows(), q.cols());
-  pool.parallel_for(int64_t{sequences} * heads, [&](int64_t task) {
-    const int64_t s = task / heads, c0 = (task % heads) * head_dim;
+  const int64_t query_tiles = (n + kQueryRowTile - 1) / kQueryRowTile;
+  pool.parallel_for(int64_t{sequences} * heads * query_tiles, [&](int64_t task) {
+    const int64_t s = task / (heads * query_tiles), c0 = task / query_tiles % heads * head_dim;
+    const int64_t q0 = task % query_tiles * kQueryRowTile;
     kernels::AttentionArgs args;
-    args.n_q = n;
+    args.n_q = std::min(kQueryRowTile, n - q0);
     args.n_k = m;
     args.head_dim = head_dim;
-    args.q = q.data() + s * n * q.cols() + c0;
+    args.q = q.data() + (s * n + q0) * q.cols() + c0;
     args.ldq = q.cols();
     args.k = k.data() + s * m * k.cols() + c0;
     args.ldk = k.cols();
     args.v = v.data() + s * m * v.cols() + c0;
     args.ldv = v.cols();
-    args.out = out.data() + s * n * out.cols() + c0;
+    args.out = out.data() + (s * n + q0) * out.cols() + c0;
     args.ldo = out.cols();
     args.scale = 1.0f / std::sqrt(static_cast<float>(head_dim));
     kernel.attention(args);

@@ -8,6 +8,7 @@
 
 #include <Eigen/Core>
 
+#include "rarm/model.h"
 #include "rarm/thread_pool.h"
 
 namespace rarm {
@@ -19,12 +20,13 @@ using RowVec = Eigen::Matrix<float, 1, Eigen::Dynamic>;
 struct Linear {
   Mat weight;
   RowVec bias;
-  /// `weight` in the GEMM's panel order (kernels::pack_weights); `linear` uses it once `pack` has run.
+  /// `weight` in the GEMM's panel order (kernels::pack_weights), f32 or bf16: `pack` fills one of them.
   std::vector<float> packed;
+  std::vector<uint16_t> packed_bf16;
   int in_dim() const { return static_cast<int>(weight.cols()); }
   int out_dim() const { return static_cast<int>(weight.rows()); }
-  /// Fills `packed` from `weight`; call again after changing `weight`.
-  void pack();
+  /// Packs `weight` for `precision`'s GEMM (and drops the other packing); again after changing `weight`.
+  void pack(Precision precision = Precision::kF32);
 };
 
 struct LayerNorm {
@@ -39,10 +41,9 @@ struct RopeTable {
   Mat sin;
 };
 
-/// out = x·Wᵀ + b (out is resized). When x stacks independent sequences of `segment_rows` rows each
-/// (0 = one sequence), no work chunk crosses a sequence, so every row comes out bit-identical to computing
-/// its sequence alone.
-void linear(const Mat& x, const Linear& layer, Mat& out, ThreadPool& pool, int64_t segment_rows = 0);
+/// out = x·Wᵀ + b (out is resized); the layer must be packed. Every row comes out bit-identical whatever
+/// the thread count and whatever other rows x holds (stacked sequences are computed as if alone).
+void linear(const Mat& x, const Linear& layer, Mat& out, ThreadPool& pool);
 /// Row-wise LayerNorm (biased variance), out may alias x.
 void layer_norm(const Mat& x, const LayerNorm& norm, Mat& out);
 /// LayerNorm of rows [first, first + count) of x into the same rows of out, which must have x's shape

@@ -4,7 +4,9 @@
 #include <cstdlib>
 #include <filesystem>
 
+#include "kernels/kernel_set.h"
 #include "model/model_impl.h"
+#include "rarm/cpu.h"
 #include "model/preprocess.h"
 #include "util/check.h"
 
@@ -77,9 +79,16 @@ std::string Model::default_path() {
 
 std::shared_ptr<const Model> Model::load(const std::string& path, const LoadOptions& options) {
   const io::SafetensorsFile file = io::SafetensorsFile::open(path, map_mode(options.access));
+  if (options.precision == Precision::kBF16 && kernels::active().gemm_packed_bf16 == nullptr) {
+    std::string runs;
+    for (const std::string& isa : supported_isas()) runs += (runs.empty() ? "" : ", ") + isa;
+    fail(ErrorCode::kArgument, "bf16 precision needs AVX512-BF16; the kernel set in use is '", active_isa(),
+         "' (this CPU runs: ", runs, ")");
+  }
   ModelConfig config = read_config(file);
-  ModelWeights weights = load_weights(file, config);
+  ModelWeights weights = load_weights(file, config, options.precision);
   auto impl = std::make_unique<detail::ModelImpl>(path, std::move(config), std::move(weights));
+  impl->precision = options.precision;
   for (const io::TensorInfo& t : file.tensors()) {
     impl->tensors.push_back({t.name, io::dtype_name(t.dtype), t.shape});
     if (t.name != "encoder.embeddings.mask_token") impl->parameter_count += t.numel();
@@ -88,6 +97,7 @@ std::shared_ptr<const Model> Model::load(const std::string& path, const LoadOpti
 }
 
 Model::Model(std::unique_ptr<detail::ModelImpl> impl) : impl_(std::move(impl)) {}
+Precision Model::precision() const noexcept { return impl_->precision; }
 Model::~Model() = default;
 
 const ModelConfig& Model::config() const noexcept { return impl_->config; }

@@ -32,6 +32,7 @@ struct ModelImpl {
   VitEncoder encoder;
   ClipEncoder clip_encoder;
   Comparator comparator;
+  Precision precision = Precision::kF32;
   std::vector<TensorDescription> tensors;
   int64_t parameter_count = 0;
 

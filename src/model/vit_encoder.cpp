@@ -47,21 +47,21 @@ void VitEncoder::run_block(int layer, Mat& x, ThreadPool& pool, int frames) cons
   // Every layer has the same shapes: after the first block nothing here allocates.
   thread_local Mat h, q, k, v, a, y;
   layer_norm(x, w.norm1, h);
-  linear(h, w.q, q, pool, L);
-  linear(h, w.k, k, pool, L);
-  linear(h, w.v, v, pool, L);
+  linear(h, w.q, q, pool);
+  linear(h, w.k, k, pool);
+  linear(h, w.v, v, pool);
   // CLS and registers carry no position: RoPE turns the patch tokens only.
   for (int f = 0; f < frames; ++f) {
     apply_rope(q, heads, rope_, static_cast<int>(f * L + prefix));
     apply_rope(k, heads, rope_, static_cast<int>(f * L + prefix));
   }
   attention(q, k, v, heads, a, pool, frames);
-  linear(a, w.o, y, pool, L);
+  linear(a, w.o, y, pool);
   add_residual(x, y, &w.layer_scale1);
   layer_norm(x, w.norm2, h);
-  linear(h, w.up, a, pool, L);
+  linear(h, w.up, a, pool);
   gelu(a);
-  linear(a, w.down, y, pool, L);
+  linear(a, w.down, y, pool);
   add_residual(x, y, &w.layer_scale2);
 }
 

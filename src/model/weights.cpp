@@ -102,7 +102,7 @@ void check_tensors(const io::SafetensorsFile& file, const ModelConfig& config) {
   }
 }
 
-ModelWeights load_weights(const io::SafetensorsFile& file, const ModelConfig& c) {
+ModelWeights load_weights(const io::SafetensorsFile& file, const ModelConfig& c, Precision precision) {
   check_tensors(file, c);
   const WeightReader w(file, c);
   ModelWeights m;
@@ -142,10 +142,10 @@ ModelWeights load_weights(const io::SafetensorsFile& file, const ModelConfig& c)
   // Packed last, after the LoRA merge changed the encoder's projections.
   for (Linear* l : {&e.patch_embed, &t.in_proj, &t.q, &t.k, &t.v, &t.o, &t.up, &t.down, &k.q, &k.k, &k.v,
                     &k.o, &k.down}) {
-    l->pack();
+    l->pack(precision);
   }
   for (EncoderLayerWeights& layer : e.layers) {
-    for (Linear* l : {&layer.q, &layer.k, &layer.v, &layer.o, &layer.up, &layer.down}) l->pack();
+    for (Linear* l : {&layer.q, &layer.k, &layer.v, &layer.o, &layer.up, &layer.down}) l->pack(precision);
   }
   return m;
 }

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "io/safetensors.h"
+#include "rarm/model.h"
 #include "model/layers.h"
 #include "rarm/config.h"
 
@@ -56,6 +57,8 @@ ModelConfig read_config(const io::SafetensorsFile& file);
 void check_tensors(const io::SafetensorsFile& file, const ModelConfig& config);
 
 /// Checks, converts to f32 and merges LoRA (W ← W + (alpha/rank)·B·A).
-ModelWeights load_weights(const io::SafetensorsFile& file, const ModelConfig& config);
+/// Reads and checks every tensor; the linear layers are packed for `precision`'s GEMM.
+ModelWeights load_weights(const io::SafetensorsFile& file, const ModelConfig& config,
+                          Precision precision = Precision::kF32);
 
 }  // namespace rarm
