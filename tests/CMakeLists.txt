@@ -56,3 +56,8 @@ foreach(set ${RARM_KERNEL_SETS})
                    -P ${CMAKE_CURRENT_SOURCE_DIR}/check_isa_symbols.cmake)
   set_tests_properties(IsaSymbols.${set} PROPERTIES LABELS unit)
 endforeach()
+
+# Replaces malloc for its whole process, so it runs alone and never under the sanitizers.
+if(NOT RARM_SANITIZE)
+  rarm_add_test(test_no_allocation LABEL session)
+endif()

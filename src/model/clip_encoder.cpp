@@ -22,7 +22,7 @@ void ClipEncoder::encode(const std::vector<const Mat*>& frames, ThreadPool& pool
   const int T = config_.clip_length, g2 = config_.pooled_tokens();
   RARM_CHECK(static_cast<int>(frames.size()) == T, ErrorCode::kArgument, "a clip needs ", T,
              " frames, got ", frames.size());
-  thread_local Mat tokens, h, q, k, v, a, y;
+  thread_local Mat tokens, h, q, k, v, a, hidden, y;
   tokens.resize(T * g2, config_.encoder_dim);
   for (int t = 0; t < T; ++t) {
     RARM_CHECK(frames[t]->rows() == g2 && frames[t]->cols() == config_.encoder_dim,
@@ -43,9 +43,9 @@ void ClipEncoder::encode(const std::vector<const Mat*>& frames, ThreadPool& pool
   linear(a, w.o, y, pool);
   add_residual(x, y);
   layer_norm(x, w.norm2, h);
-  linear(h, w.up, a, pool);
-  gelu(a);
-  linear(a, w.down, y, pool);
+  linear(h, w.up, hidden, pool);
+  gelu(hidden);
+  linear(hidden, w.down, y, pool);
   add_residual(x, y);
   layer_norm(x, w.norm_out, x);
 }

@@ -45,7 +45,7 @@ void VitEncoder::run_block(int layer, Mat& x, ThreadPool& pool, int frames) cons
   const int heads = config_.encoder_heads, prefix = config_.prefix_tokens();
   const int64_t L = prefix + config_.patch_count();
   // Every layer has the same shapes: after the first block nothing here allocates.
-  thread_local Mat h, q, k, v, a, y;
+  thread_local Mat h, q, k, v, a, hidden, y;
   layer_norm(x, w.norm1, h);
   linear(h, w.q, q, pool);
   linear(h, w.k, k, pool);
@@ -59,9 +59,9 @@ void VitEncoder::run_block(int layer, Mat& x, ThreadPool& pool, int frames) cons
   linear(a, w.o, y, pool);
   add_residual(x, y, &w.layer_scale1);
   layer_norm(x, w.norm2, h);
-  linear(h, w.up, a, pool);
-  gelu(a);
-  linear(a, w.down, y, pool);
+  linear(h, w.up, hidden, pool);
+  gelu(hidden);
+  linear(hidden, w.down, y, pool);
   add_residual(x, y, &w.layer_scale2);
 }
 

@@ -1,0 +1,110 @@
+// SPDX-License-Identifier: Apache-2.0
+// After a warm-up, RewardSession::push allocates nothing: every malloc-family call of the process (all
+// threads, operator new included) is counted while a session steps through frames. The frames have the
+// model's input size: resizing other sizes goes through OpenCV's cv::resize, which builds its
+// interpolation tables on the heap at every call.
+#include <malloc.h>
+
+#include <atomic>
+#include <cstdlib>
+
+#include <gtest/gtest.h>
+
+#include "kernels/kernel_set.h"
+#include "rarm/reference.h"
+#include "rarm/session.h"
+
+namespace {
+std::atomic<long> g_allocations{0};
+}
+
+
+// glibc's own entry points, under the names it exports for exactly this kind of wrapper.
+extern "C" {
+void* __libc_malloc(size_t);
+void* __libc_calloc(size_t, size_t);
+void* __libc_realloc(void*, size_t);
+void* __libc_memalign(size_t, size_t);
+
+void* malloc(size_t size) {
+  g_allocations.fetch_add(1, std::memory_order_relaxed);
+  return __libc_malloc(size);
+}
+void* calloc(size_t count, size_t size) {
+  g_allocations.fetch_add(1, std::memory_order_relaxed);
+  return __libc_calloc(count, size);
+}
+void* realloc(void* p, size_t size) {
+  g_allocations.fetch_add(1, std::memory_order_relaxed);
+  return __libc_realloc(p, size);
+}
+void* memalign(size_t alignment, size_t size) {
+  g_allocations.fetch_add(1, std::memory_order_relaxed);
+  return __libc_memalign(alignment, size);
+}
+void* aligned_alloc(size_t alignment, size_t size) { return memalign(alignment, size); }
+int posix_memalign(void** out, size_t alignment, size_t size) {
+  *out = memalign(alignment, size);
+  return *out ? 0 : 12;  // ENOMEM
+}
+}
+
+namespace rarm {
+namespace {
+
+const std::string kTinyModel = std::string(RARM_TEST_DATA_DIR) + "/tiny_model.safetensors";
+
+std::vector<std::vector<uint8_t>> noise_frames(int count, int size) {
+  std::vector<std::vector<uint8_t>> frames;
+  uint32_t state = 12345;
+  for (int t = 0; t < count; ++t) {
+    std::vector<uint8_t> rgb(static_cast<size_t>(size) * size * 3);
+    for (uint8_t& v : rgb) v = static_cast<uint8_t>((state = state * 1664525u + 1013904223u) >> 24);
+    frames.push_back(std::move(rgb));
+  }
+  return frames;
+}
+
+long allocations_while_stepping(Precision precision, int threads, int score_every) {
+  LoadOptions load;
+  load.precision = precision;
+  const auto model = Model::load(kTinyModel, load);
+  const int size = model->config().image_size;
+  const auto frames = noise_frames(40, size);
+  std::vector<FrameView> views;
+  for (const auto& f : frames) views.push_back({f.data(), size, size, 0, PixelFormat::kRGB});
+  const auto reference = Reference::from_frames(model, {views.begin(), views.begin() + 16});
+  SessionOptions options;
+  options.n_threads = threads;
+  options.score_every = score_every;
+  RewardSession session(reference, options);
+  for (int t = 0; t < 20; ++t) session.push(views[t]);  // warm-up: every buffer reaches its size
+  const long before = g_allocations.load();
+  int scored = 0;
+  for (int t = 20; t < 40; ++t) scored += session.push(views[t]).scored;
+  const long after = g_allocations.load();
+  EXPECT_GT(scored, 0);
+  return after - before;
+}
+
+TEST(NoAllocation, CounterSeesAllocations) {
+  const long before = g_allocations.load();
+  std::vector<int>* volatile p = new std::vector<int>(100);  // volatile: the allocation cannot be elided
+  EXPECT_EQ(p->size(), 100u);
+  delete p;
+  EXPECT_GE(g_allocations.load() - before, 2);
+}
+
+TEST(NoAllocation, PushAllocatesNothingAfterWarmUp) {
+  EXPECT_EQ(allocations_while_stepping(Precision::kF32, 1, 1), 0);
+  EXPECT_EQ(allocations_while_stepping(Precision::kF32, 2, 1), 0);
+  EXPECT_EQ(allocations_while_stepping(Precision::kF32, 2, 3), 0);
+}
+
+TEST(NoAllocation, Bf16PushAllocatesNothingAfterWarmUp) {
+  if (!kernels::active().gemm_packed_bf16) GTEST_SKIP() << "this CPU has no AVX512-BF16";
+  EXPECT_EQ(allocations_while_stepping(Precision::kBF16, 2, 1), 0);
+}
+
+}  // namespace
+}  // namespace rarm
