@@ -239,42 +239,68 @@ TEST_P(Kernels, RopeRotatesEachHeadsHalves) {
   }
 }
 
+// Checks out [n_q, d] against softmax(q·kᵀ·scale)·v computed in double.
+void expect_attention(const Strided& q, const Strided& keys, const Strided& values, const Strided& out, double scale,
+                      const char* set) {
+  const int64_t n_q = q.rows, n_k = keys.rows, d = q.cols;
+  for (int64_t r = 0; r < n_q; ++r) {
+    std::vector<double> logits(static_cast<size_t>(n_k));
+    double top = -1e300, total = 0;
+    for (int64_t j = 0; j < n_k; ++j) {
+      double dot = 0;
+      for (int64_t c = 0; c < d; ++c) dot += double{q.at(r, c)} * keys.at(j, c);
+      logits[j] = dot * scale;
+      top = std::max(top, logits[j]);
+    }
+    for (double& l : logits) total += (l = std::exp(l - top));
+    for (int64_t c = 0; c < d; ++c) {
+      double want = 0;
+      for (int64_t j = 0; j < n_k; ++j) want += logits[j] / total * values.at(j, c);
+      ASSERT_NEAR(out.at(r, c), want, 2e-5) << set << " n_q " << n_q << " n_k " << n_k << " d " << d;
+    }
+  }
+}
+
+AttentionArgs attention_args(const Strided& q, const Strided& keys, const Strided& values, Strided& out, float scale) {
+  AttentionArgs args;
+  args.n_q = q.rows;
+  args.n_k = keys.rows;
+  args.head_dim = q.cols;
+  args.q = q.data();
+  args.ldq = q.ld;
+  args.k = keys.data();
+  args.ldk = keys.ld;
+  args.v = values.data();
+  args.ldv = values.ld;
+  args.out = out.data();
+  args.ldo = out.ld;
+  args.scale = scale;
+  return args;
+}
+
 TEST_P(Kernels, AttentionMatchesNaiveSoftmaxAcrossTiles) {
   // Key counts below, at and across the 256-key tile; query counts across the 16-row tile.
   for (int64_t n_k : {1, 5, 256, 517}) {
     for (int64_t n_q : {1, 16, 37}) {
-      const int64_t d = 24;
-      const Strided q(n_q, d, 20), keys(n_k, d, 21), values(n_k, d, 22);
-      Strided out(n_q, d, 23);
-      AttentionArgs args;
-      args.n_q = n_q;
-      args.n_k = n_k;
-      args.head_dim = d;
-      args.q = q.data();
-      args.ldq = q.ld;
-      args.k = keys.data();
-      args.ldk = keys.ld;
-      args.v = values.data();
-      args.ldv = values.ld;
-      args.out = out.data();
-      args.ldo = out.ld;
-      args.scale = 0.7f;  // large logits: the online softmax must rescale between tiles
-      k().attention(args);
-      for (int64_t r = 0; r < n_q; ++r) {
-        std::vector<double> logits(static_cast<size_t>(n_k));
-        double top = -1e300, total = 0;
-        for (int64_t j = 0; j < n_k; ++j) {
-          double dot = 0;
-          for (int64_t c = 0; c < d; ++c) dot += double{q.at(r, c)} * keys.at(j, c);
-          logits[j] = dot * 0.7;
-          top = std::max(top, logits[j]);
-        }
-        for (double& l : logits) total += (l = std::exp(l - top));
-        for (int64_t c = 0; c < d; ++c) {
-          double want = 0;
-          for (int64_t j = 0; j < n_k; ++j) want += logits[j] / total * values.at(j, c);
-          ASSERT_NEAR(out.at(r, c), want, 2e-5) << k().name << " n_q " << n_q << " n_k " << n_k;
-        }
+      const Strided q(n_q, 24, 20), keys(n_k, 24, 21), values(n_k, 24, 22);
+      Strided out(n_q, 24, 23);
+      // Large logits (scale 0.7): the online softmax must rescale between tiles.
+      k().attention(attention_args(q, keys, values, out, 0.7f));
+      expect_attention(q, keys, values, out, 0.7f, k().name);
+    }
+  }
+}
+
+TEST_P(Kernels, AttentionWithPackedKeysMatchesNaiveSoftmax) {
+  for (int64_t d : {16, 64}) {
+    for (int64_t n_k : {int64_t{1}, int64_t{5}, int64_t{80}, kMaxPackedKeys}) {
+      for (int64_t n_q : {1, 16, 37, 80}) {
+        const Strided q(n_q, d, 24), keys(n_k, d, 25), values(n_k, d, 26);
+        Strided out(n_q, d, 27);
+        std::vector<float> packed(static_cast<size_t>(packed_size(n_k, d)));
+        pack_weights(n_k, d, keys.data(), keys.ld, packed.data());
+        k().attention_packed_keys(attention_args(q, keys, values, out, 0.3f), packed.data());
+        expect_attention(q, keys, values, out, 0.3f, k().name);
       }
     }
   }

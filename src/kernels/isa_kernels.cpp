@@ -74,51 +74,91 @@ inline void store(float* p, Vec v) { *p = v; }
 #endif
 
 
-// The packed GEMM's micro-kernel: kRows rows of a × one 16-wide panel of w, kept in kRows × kPanelVecs
-// vector accumulators (12 registers on every set), w streamed contiguously, a broadcast one value a time.
+// The packed GEMM's micro-kernel: kRows rows of a × kTilePanels 16-wide panels of w in vector
+// accumulators (12 on the 16-register sets, 24 of AVX-512's 32), w streamed contiguously, each value of a
+// broadcast once for every panel of the tile.
 constexpr int kPanelVecs = static_cast<int>(kPanelWidth) / kLanes;
 constexpr int kRows = kPanelVecs >= 12 ? 1 : 12 / kPanelVecs;
+constexpr int kTilePanels = kLanes == 16 ? 2 : 1;
 
-template <int Rows>
-void panel_tile(int64_t k, const float* a, int64_t lda, const float* panel, const float* bias, int64_t cols,
-                float* c, int64_t ldc) {
-  Vec acc[Rows][kPanelVecs];
-  for (int r = 0; r < Rows; ++r) {
-    for (int v = 0; v < kPanelVecs; ++v) acc[r][v] = splat(0.0f);
-  }
-  for (int64_t q = 0; q < k; ++q) {
-    Vec w[kPanelVecs];
-    for (int v = 0; v < kPanelVecs; ++v) w[v] = load(panel + q * kPanelWidth + v * kLanes);
-    for (int r = 0; r < Rows; ++r) {
-      const Vec x = splat(a[r * lda + q]);
-      for (int v = 0; v < kPanelVecs; ++v) acc[r][v] = madd(x, w[v], acc[r][v]);
-    }
-  }
+// Writes one panel's rows of a finished tile: plain, with bias, or added to what c holds.
+template <typename Store>
+void write_panel(const Store& store_row, int rows, const float* bias, int64_t cols, bool accumulate, float* c,
+                 int64_t ldc) {
   alignas(64) float tile[kPanelWidth];
-  for (int r = 0; r < Rows; ++r) {
-    for (int v = 0; v < kPanelVecs; ++v) store(tile + v * kLanes, acc[r][v]);
+  for (int r = 0; r < rows; ++r) {
+    store_row(r, tile);
     float* out = c + r * ldc;
-    for (int64_t l = 0; l < cols; ++l) out[l] = bias ? tile[l] + bias[l] : tile[l];
+    for (int64_t l = 0; l < cols; ++l) out[l] = accumulate ? out[l] + tile[l] : (bias ? tile[l] + bias[l] : tile[l]);
   }
 }
 
-template <int Rows>
-void panel_rows(int64_t m, int64_t k, const float* a, int64_t lda, const float* panel, const float* bias,
-                int64_t cols, float* c, int64_t ldc) {
+// Where the values of b's panels lie: panel p, input q at b + p·panel_step + q·k_step (16 floats each).
+struct PanelLayout {
+  int64_t panel_step, k_step;
+};
+
+template <int Rows, int Panels>
+void panel_tile(int64_t k, const float* a, int64_t lda, const float* panels, PanelLayout layout,
+                const float* bias, int64_t n_left, float* c, int64_t ldc) {
+  Vec acc[Rows][Panels * kPanelVecs];
+  for (int r = 0; r < Rows; ++r) {
+    for (int v = 0; v < Panels * kPanelVecs; ++v) acc[r][v] = splat(0.0f);
+  }
+  for (int64_t q = 0; q < k; ++q) {
+    Vec w[Panels * kPanelVecs];
+    for (int p = 0; p < Panels; ++p) {
+      for (int v = 0; v < kPanelVecs; ++v) {
+        w[p * kPanelVecs + v] = load(panels + p * layout.panel_step + q * layout.k_step + v * kLanes);
+      }
+    }
+    for (int r = 0; r < Rows; ++r) {
+      const Vec x = splat(a[r * lda + q]);
+      for (int v = 0; v < Panels * kPanelVecs; ++v) acc[r][v] = madd(x, w[v], acc[r][v]);
+    }
+  }
+  for (int p = 0; p < Panels; ++p) {
+    const int64_t col = p * kPanelWidth;
+    write_panel([&](int r, float* tile) {
+      for (int v = 0; v < kPanelVecs; ++v) store(tile + v * kLanes, acc[r][p * kPanelVecs + v]);
+    }, Rows, bias ? bias + col : nullptr, std::min(kPanelWidth, n_left - col), false, c + col, ldc);
+  }
+}
+
+template <int Rows, int Panels>
+void panel_rows(int64_t m, int64_t k, const float* a, int64_t lda, const float* panels, PanelLayout layout,
+                const float* bias, int64_t n_left, float* c, int64_t ldc) {
   int64_t i = 0;
-  for (; i + Rows <= m; i += Rows) panel_tile<Rows>(k, a + i * lda, lda, panel, bias, cols, c + i * ldc, ldc);
+  for (; i + Rows <= m; i += Rows) {
+    panel_tile<Rows, Panels>(k, a + i * lda, lda, panels, layout, bias, n_left, c + i * ldc, ldc);
+  }
   if constexpr (Rows > 1) {
-    if (i < m) panel_rows<Rows - 1>(m - i, k, a + i * lda, lda, panel, bias, cols, c + i * ldc, ldc);
+    if (i < m) {
+      panel_rows<Rows - 1, Panels>(m - i, k, a + i * lda, lda, panels, layout, bias, n_left, c + i * ldc, ldc);
+    }
+  }
+}
+
+// c = a·bᵀ for b given as 16-column panels (every panel readable in full, even past n).
+void gemm_panels(int64_t m, int64_t n, int64_t k, const float* a, int64_t lda, const float* b, PanelLayout layout,
+                 const float* bias, float* c, int64_t ldc) {
+  // Panel-outer: a tile's panels (16 × k floats each) stay in L1 while every row of a passes them.
+  const int64_t panels = (n + kPanelWidth - 1) / kPanelWidth;
+  for (int64_t p = 0; p < panels; p += kTilePanels) {
+    const int64_t col = p * kPanelWidth;
+    const float* w = b + p * layout.panel_step;
+    const float* bias_here = bias ? bias + col : nullptr;
+    if (p + kTilePanels <= panels) {
+      panel_rows<kRows, kTilePanels>(m, k, a, lda, w, layout, bias_here, n - col, c + col, ldc);
+    } else {
+      panel_rows<kRows, 1>(m, k, a, lda, w, layout, bias_here, n - col, c + col, ldc);
+    }
   }
 }
 
 void gemm_packed(int64_t m, int64_t n, int64_t k, const float* a, int64_t lda, const float* packed,
                  const float* bias, float* c, int64_t ldc) {
-  // Panel-outer: one panel (16 × k floats) stays in L1 while every row of a passes it.
-  for (int64_t p = 0; p * kPanelWidth < n; ++p) {
-    const int64_t col = p * kPanelWidth, cols = std::min(kPanelWidth, n - col);
-    panel_rows<kRows>(m, k, a, lda, packed + p * kPanelWidth * k, bias ? bias + col : nullptr, cols, c + col, ldc);
-  }
+  gemm_panels(m, n, k, a, lda, packed, PanelLayout{kPanelWidth * k, kPanelWidth}, bias, c, ldc);
 }
 
 #if defined(__AVX512BF16__)
@@ -132,40 +172,44 @@ inline uint32_t bf16_pair(float lo, float hi) {
   return static_cast<uint32_t>(to_bf16(lo)) | static_cast<uint32_t>(to_bf16(hi)) << 16;
 }
 
-template <int Rows>
-void bf16_tile(int64_t pairs, const uint32_t* a, const uint16_t* panel, const float* bias, int64_t cols,
-               bool accumulate, float* c, int64_t ldc) {
-  __m512 acc[Rows];
-  for (int r = 0; r < Rows; ++r) acc[r] = _mm512_setzero_ps();
+template <int Rows, int Panels>
+void bf16_tile(int64_t pairs, int64_t k_pairs, const uint32_t* a, const uint16_t* panels, const float* bias,
+               int64_t n_left, bool accumulate, float* c, int64_t ldc) {
+  __m512 acc[Rows][Panels];
+  for (int r = 0; r < Rows; ++r) {
+    for (int p = 0; p < Panels; ++p) acc[r][p] = _mm512_setzero_ps();
+  }
   for (int64_t q = 0; q < pairs; ++q) {
-    const __m512bh w = reinterpret_cast<__m512bh>(_mm512_loadu_si512(panel + q * 2 * kPanelWidth));
+    __m512bh w[Panels];
+    for (int p = 0; p < Panels; ++p) {
+      w[p] = reinterpret_cast<__m512bh>(_mm512_loadu_si512(panels + (p * k_pairs + q) * 2 * kPanelWidth));
+    }
     for (int r = 0; r < Rows; ++r) {
       const __m512bh x = reinterpret_cast<__m512bh>(_mm512_set1_epi32(static_cast<int>(a[r * kPairChunk + q])));
-      acc[r] = _mm512_dpbf16_ps(acc[r], x, w);
+      for (int p = 0; p < Panels; ++p) acc[r][p] = _mm512_dpbf16_ps(acc[r][p], x, w[p]);
     }
   }
-  alignas(64) float tile[kPanelWidth];
-  for (int r = 0; r < Rows; ++r) {
-    _mm512_store_ps(tile, acc[r]);
-    float* out = c + r * ldc;
-    for (int64_t l = 0; l < cols; ++l) {
-      out[l] = accumulate ? out[l] + tile[l] : (bias ? tile[l] + bias[l] : tile[l]);
-    }
+  for (int p = 0; p < Panels; ++p) {
+    const int64_t col = p * kPanelWidth;
+    write_panel([&](int r, float* tile) { _mm512_store_ps(tile, acc[r][p]); }, Rows, bias ? bias + col : nullptr,
+                std::min(kPanelWidth, n_left - col), accumulate, c + col, ldc);
   }
 }
 
-template <int Rows>
-void bf16_tile_rows(int rows, int64_t pairs, const uint32_t* a, const uint16_t* panel, const float* bias,
-                    int64_t cols, bool accumulate, float* c, int64_t ldc) {
+template <int Rows, int Panels>
+void bf16_tile_rows(int rows, int64_t pairs, int64_t k_pairs, const uint32_t* a, const uint16_t* panels,
+                    const float* bias, int64_t n_left, bool accumulate, float* c, int64_t ldc) {
   if constexpr (Rows > 1) {
-    if (rows < Rows) return bf16_tile_rows<Rows - 1>(rows, pairs, a, panel, bias, cols, accumulate, c, ldc);
+    if (rows < Rows) {
+      return bf16_tile_rows<Rows - 1, Panels>(rows, pairs, k_pairs, a, panels, bias, n_left, accumulate, c, ldc);
+    }
   }
-  bf16_tile<Rows>(pairs, a, panel, bias, cols, accumulate, c, ldc);
+  bf16_tile<Rows, Panels>(pairs, k_pairs, a, panels, bias, n_left, accumulate, c, ldc);
 }
 
 void gemm_packed_bf16(int64_t m, int64_t n, int64_t k, const float* a, int64_t lda, const uint16_t* packed,
                       const float* bias, float* c, int64_t ldc) {
-  const int64_t pairs = (k + 1) / 2;
+  const int64_t pairs = (k + 1) / 2, panels = (n + kPanelWidth - 1) / kPanelWidth;
   alignas(64) uint32_t a16[kBf16Rows * kPairChunk];
   for (int64_t i0 = 0; i0 < m; i0 += kBf16Rows) {
     const int rows = static_cast<int>(std::min<int64_t>(kBf16Rows, m - i0));
@@ -186,11 +230,15 @@ void gemm_packed_bf16(int64_t m, int64_t n, int64_t k, const float* a, int64_t l
           dst[q] = bf16_pair(row[col], col + 1 < k ? row[col + 1] : 0.0f);
         }
       }
-      for (int64_t p = 0; p * kPanelWidth < n; ++p) {
+      for (int64_t p = 0; p < panels; p += 2) {
         const int64_t col = p * kPanelWidth;
-        bf16_tile_rows<kBf16Rows>(rows, chunk, a16, packed + (p * pairs + q0) * 2 * kPanelWidth,
-                                  bias ? bias + col : nullptr, std::min(kPanelWidth, n - col), q0 > 0,
-                                  c + i0 * ldc + col, ldc);
+        const uint16_t* w = packed + (p * pairs + q0) * 2 * kPanelWidth;
+        const float* b = bias ? bias + col : nullptr;
+        if (p + 2 <= panels) {
+          bf16_tile_rows<kBf16Rows, 2>(rows, chunk, pairs, a16, w, b, n - col, q0 > 0, c + i0 * ldc + col, ldc);
+        } else {
+          bf16_tile_rows<kBf16Rows, 1>(rows, chunk, pairs, a16, w, b, n - col, q0 > 0, c + i0 * ldc + col, ldc);
+        }
       }
     }
   }
@@ -264,7 +312,7 @@ void rope(int64_t rows, int heads, int head_dim, float* x, int64_t ldx, const fl
 
 // Query rows and keys per tile of the fused attention: a 16×256 score tile is 16 KiB, inside L1.
 constexpr int64_t kQueryTile = 16;
-constexpr int64_t kKeyTile = 256;
+constexpr int64_t kKeyTile = kMaxPackedKeys;
 
 void attention(const AttentionArgs& p) {
   alignas(64) float score_buf[kQueryTile * kKeyTile];
@@ -320,10 +368,31 @@ double measure_peak_gflops(double seconds) {
   return static_cast<double>(rounds) * kInner * kChains * kLanes * kFlopsPerLaneOp / elapsed * 1e-9;
 }
 
+
+// Attention whose keys were packed by pack_weights (as an [n_k, head_dim] weight), for the comparator,
+// which packs every reference clip's keys once. Both products run on the GEMM micro-kernel; with all keys
+// in one tile the softmax needs no rescaling. Needs n_k ≤ kKeyTile and head_dim % 16 == 0 (v is read 16
+// columns at a time).
+void attention_packed_keys(const AttentionArgs& p, const float* k_packed) {
+  alignas(64) float score_buf[kQueryTile * kKeyTile];
+  for (int64_t q0 = 0; q0 < p.n_q; q0 += kQueryTile) {
+    const int64_t nq = std::min(kQueryTile, p.n_q - q0);
+    gemm_panels(nq, p.n_k, p.head_dim, p.q + q0 * p.ldq, p.ldq, k_packed, PanelLayout{kPanelWidth * p.head_dim, kPanelWidth},
+                nullptr, score_buf, p.n_k);
+    for (int64_t r = 0; r < nq; ++r) {
+      Row row(score_buf + r * p.n_k, p.n_k);
+      row *= p.scale;
+      row = (row - row.maxCoeff()).exp();
+      row *= 1.0f / ordered_sum(row.data(), p.n_k, [](const auto& v) { return v; });
+    }
+    gemm_panels(nq, p.head_dim, p.n_k, score_buf, p.n_k, p.v, PanelLayout{kPanelWidth, p.ldv}, nullptr,
+                p.out + q0 * p.ldo, p.ldo);
+  }
+}
 }  // namespace
 
 extern const KernelSet kKernels;
 const KernelSet kKernels = {RARM_STRINGIFY(RARM_ISA_NS), gemm_packed, gemm_packed_bf16, layer_norm, gelu, add_scaled,
-                            rope, attention, measure_peak_gflops};
+                            rope, attention, attention_packed_keys, measure_peak_gflops};
 
 }  // namespace rarm::kernels::RARM_ISA_NS

@@ -53,6 +53,8 @@ void pack_weights_bf16(int64_t n, int64_t k, const float* w, int64_t ldw, uint16
 
 /// Largest head dimension the fused attention accepts (its accumulator tile lives on the stack).
 constexpr int64_t kMaxHeadDim = 256;
+/// Most keys attention_packed_keys takes (its score tile lives on the stack).
+constexpr int64_t kMaxPackedKeys = 256;
 
 struct KernelSet {
   const char* name;  ///< "generic", "avx2", "avx512", "avx512bf16"
@@ -76,6 +78,9 @@ struct KernelSet {
                const float* sin, int64_t ld_table);
   /// Fused attention over key tiles with an online softmax: no score tile larger than a few KiB.
   void (*attention)(const AttentionArgs& args);
+  /// `attention` with the keys given packed by pack_weights as an [n_k, head_dim] weight (args.k unused).
+  /// Needs n_k ≤ kMaxPackedKeys and head_dim a multiple of kPanelWidth.
+  void (*attention_packed_keys)(const AttentionArgs& args, const float* k_packed);
   /// Peak f32 multiply-add rate of one core in GFLOP/s, measured by a register-only FMA loop.
   double (*measure_peak_gflops)(double seconds);
 };

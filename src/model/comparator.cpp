@@ -42,13 +42,45 @@ ReferenceClip Comparator::reference(const Mat& clip, ThreadPool& pool) const {
   linear(h, weights_.k, out.k, pool);
   linear(h, weights_.v, out.v, pool);
   apply_rope(out.k, config_.comparator_heads, rope_, 0);
+  const int64_t head_dim = config_.temporal_dim / config_.comparator_heads, keys = out.k.rows();
+  if (head_dim % kernels::kPanelWidth == 0 && keys <= kernels::kMaxPackedKeys) {
+    const int64_t per_head = kernels::packed_size(keys, head_dim);
+    out.k_packed.resize(static_cast<size_t>(per_head * config_.comparator_heads));
+    for (int head = 0; head < config_.comparator_heads; ++head) {
+      kernels::pack_weights(keys, head_dim, out.k.data() + head * head_dim, out.k.cols(),
+                           out.k_packed.data() + head * per_head);
+    }
+  }
   return out;
+}
+
+void Comparator::attend(const QueryClip& query, const ReferenceClip& ref, int head, float* out_rows) const {
+  const int64_t C = config_.temporal_dim, head_dim = C / config_.comparator_heads, c0 = head * head_dim;
+  kernels::AttentionArgs args;
+  args.n_q = query.q.rows();
+  args.n_k = ref.k.rows();
+  args.head_dim = head_dim;
+  args.q = query.q.data() + c0;
+  args.ldq = C;
+  args.k = ref.k.data() + c0;
+  args.ldk = C;
+  args.v = ref.v.data() + c0;
+  args.ldv = C;
+  args.out = out_rows + c0;
+  args.ldo = C;
+  args.scale = 1.0f / std::sqrt(static_cast<float>(head_dim));
+  const kernels::KernelSet& kernel = kernels::active();
+  if (ref.k_packed.empty()) {
+    kernel.attention(args);
+  } else {
+    kernel.attention_packed_keys(args, ref.k_packed.data() + head * kernels::packed_size(args.n_k, head_dim));
+  }
 }
 
 float Comparator::score(const QueryClip& query, const ReferenceClip& ref, ThreadPool& pool,
                         PairTrace* trace) const {
-  Mat a, z, h, u;
-  attention(query.q, ref.k, ref.v, config_.comparator_heads, a, pool);
+  Mat a(query.q.rows(), config_.temporal_dim), z, h, u;
+  for (int head = 0; head < config_.comparator_heads; ++head) attend(query, ref, head, a.data());
   linear(a, weights_.o, z, pool);
   add_residual(z, query.x);
   layer_norm(z, weights_.norm_z, h);
@@ -73,8 +105,6 @@ void Comparator::score_all(const QueryClip& query, const std::vector<const Refer
                            ThreadPool& pool, std::vector<float>& scores) const {
   const int64_t M = static_cast<int64_t>(refs.size()), n = query.q.rows(), C = config_.temporal_dim;
   const int heads = config_.comparator_heads;
-  const int64_t head_dim = C / heads;
-  const kernels::KernelSet& kernel = kernels::active();
   // Attention outputs of all pairs stacked: rows [j·n, (j+1)·n) belong to reference j. Each (pair, head)
   // task writes its own block, so the result does not depend on the thread count.
   // This thread's scratch, named through references: inside the tasks below, which run on other threads
@@ -83,21 +113,7 @@ void Comparator::score_all(const QueryClip& query, const std::vector<const Refer
   Mat &a = a_scratch, &z = z_scratch, &h = h_scratch, &u = u_scratch;
   a.resize(M * n, C);
   pool.parallel_for(M * heads, [&](int64_t task) {
-    const int64_t j = task / heads, c0 = (task % heads) * head_dim;
-    kernels::AttentionArgs args;
-    args.n_q = n;
-    args.n_k = refs[j]->k.rows();
-    args.head_dim = head_dim;
-    args.q = query.q.data() + c0;
-    args.ldq = C;
-    args.k = refs[j]->k.data() + c0;
-    args.ldk = C;
-    args.v = refs[j]->v.data() + c0;
-    args.ldv = C;
-    args.out = a.row(j * n).data() + c0;
-    args.ldo = C;
-    args.scale = 1.0f / std::sqrt(static_cast<float>(head_dim));
-    kernel.attention(args);
+    attend(query, *refs[task / heads], static_cast<int>(task % heads), a.row(task / heads * n).data());
   });
   // linear() computes each row as if alone, so every score is bit-identical to score() of its pair.
   linear(a, weights_.o, z, pool);

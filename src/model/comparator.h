@@ -17,10 +17,12 @@ struct QueryClip {
   Mat q;
 };
 
-/// Cached projections of a reference clip: K with temporal RoPE, and V.
+/// Cached projections of a reference clip: K with temporal RoPE, and V; K also packed per head for the
+/// attention kernel (kernels::attention_packed_keys) when the shapes allow it.
 struct ReferenceClip {
   Mat k;
   Mat v;
+  std::vector<float> k_packed;
 };
 
 /// Intermediate values of one pair, for tests and debugging.
@@ -53,6 +55,8 @@ class Comparator {
   const ComparatorWeights& weights_;
   RopeTable rope_;
 
+  // Attention of every query row to `ref` for one head, into that head's columns of out_rows [n, C].
+  void attend(const QueryClip& query, const ReferenceClip& ref, int head, float* out_rows) const;
   // The head on rows [first, first + rows) of GELU(down(LN(z))): the pair's score.
   float head(const Mat& u, int64_t first, int64_t rows) const;
 };
