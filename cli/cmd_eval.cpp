@@ -42,7 +42,8 @@ std::vector<eval::Perturbation> parse_perturbations(const std::string& text) {
 std::string file_stem(const std::string& path) { return std::filesystem::path(path).stem().string(); }
 
 // The model, then each of --baselines: "pixels" or a checkpoint, each named as the reports show it.
-std::vector<eval::Comparator> comparators(const std::shared_ptr<const Model>& model, const std::string& list) {
+std::vector<eval::Comparator> comparators(const std::shared_ptr<const Model>& model, const std::string& list,
+                                          Precision precision) {
   std::vector<eval::Comparator> out = {eval::model_comparator(file_stem(model->path()), model)};
   const std::vector<std::string> baselines = split_list(list);
   if (baselines.empty()) throw UsageError("--baselines needs pixels, checkpoint paths or none");
@@ -50,7 +51,7 @@ std::vector<eval::Comparator> comparators(const std::shared_ptr<const Model>& mo
   for (const std::string& baseline : baselines) {
     if (baseline == "none") throw UsageError("--baselines none cannot be combined with other baselines");
     out.push_back(baseline == "pixels" ? eval::pixel_comparator(model->config())
-                                       : eval::model_comparator(file_stem(baseline), load_model(baseline)));
+                                       : eval::model_comparator(file_stem(baseline), load_model(baseline, precision)));
   }
   std::set<std::string> names;
   for (const eval::Comparator& c : out) {
@@ -121,8 +122,8 @@ int run_eval(const std::vector<std::string>& argv) {
   options.scoring.reference = reference_options(args);
   options.scoring.score_every = args.get_int("score-every", 1, 1);
   options.scoring.n_threads = thread_count(args);
-  const auto model = load_model(args.get("model"));
-  const std::vector<eval::Comparator> compared = comparators(model, args.get("baselines", "pixels"));
+  const auto model = load_model(args.get("model"), precision(args));
+  const std::vector<eval::Comparator> compared = comparators(model, args.get("baselines", "pixels"), precision(args));
 
   ProgressBar bar("eval", "rollouts", !args.has("quiet"));
   options.progress = [&](int64_t done, int64_t total) { bar.update(done, total); };

@@ -21,6 +21,10 @@ void add_reference_options(ArgParser& parser) {
                     "unit of --slack: score, or spread (multiples of the spread of the reference's "
                     "self-scores); default: the model's",
                     {"score", "spread"});
+  parser.add_option("precision", "P",
+                    "arithmetic of the linear layers: f32, or bf16 (CPUs with AVX512-BF16: about twice the GEMM "
+                    "speed, scores within about 1e-2 of f32); default f32",
+                    {"f32", "bf16"});
   parser.add_option("threads", "N", "threads to compute on (default: one per core)");
   parser.add_flag("quiet", "no progress bars on stderr");
 }
@@ -37,6 +41,7 @@ ReferenceSettings reference_settings(const ParsedArgs& args) {
   ReferenceSettings settings;
   settings.path = args.require("reference");
   settings.model_path = args.get("model");
+  settings.precision = precision(args);
   settings.options = reference_options(args);
   settings.threads = thread_count(args);
   settings.quiet = args.has("quiet");
@@ -65,12 +70,18 @@ RolloutSettings rollout_settings(const ParsedArgs& args) {
   return settings;
 }
 
-std::shared_ptr<const Model> load_model(const std::string& path) {
-  return Model::load(path.empty() ? Model::default_path() : path);
+Precision precision(const ParsedArgs& args) {
+  return args.get("precision", "f32") == "bf16" ? Precision::kBF16 : Precision::kF32;
+}
+
+std::shared_ptr<const Model> load_model(const std::string& path, Precision precision) {
+  LoadOptions options;
+  options.precision = precision;
+  return Model::load(path.empty() ? Model::default_path() : path, options);
 }
 
 std::shared_ptr<const Reference> load_reference(const ReferenceSettings& settings, ThreadPool& pool) {
-  const auto model = load_model(settings.model_path);
+  const auto model = load_model(settings.model_path, settings.precision);
   const std::vector<Image> frames = read_frames(settings.path);
   const auto frame_count = static_cast<int64_t>(frames.size());
 

@@ -16,7 +16,7 @@
 
 namespace rarm::cli {
 
-/// --reference, --model, --stride, --window-step, --slack, --slack-unit, --threads, --quiet.
+/// --reference, --model, --stride, --window-step, --slack, --slack-unit, --precision, --threads, --quiet.
 void add_reference_options(ArgParser& parser);
 /// --rollout, --mode, --score-every.
 void add_rollout_options(ArgParser& parser);
@@ -25,6 +25,7 @@ void add_rollout_options(ArgParser& parser);
 struct ReferenceSettings {
   std::string path;
   std::string model_path;  ///< empty: Model::default_path()
+  Precision precision = Precision::kF32;
   ReferenceOptions options;  ///< without pool and progress callback
   int threads = 1;
   bool quiet = false;
@@ -46,7 +47,9 @@ struct RolloutSettings {
 RolloutSettings rollout_settings(const ParsedArgs& args);
 
 /// The checkpoint at `path`, or at Model::default_path() when `path` is empty.
-std::shared_ptr<const Model> load_model(const std::string& path);
+std::shared_ptr<const Model> load_model(const std::string& path, Precision precision = Precision::kF32);
+/// What --precision asks for (default f32).
+Precision precision(const ParsedArgs& args);
 
 /// Loads the model, then encodes and calibrates the reference on `pool`.
 std::shared_ptr<const Reference> load_reference(const ReferenceSettings& settings, ThreadPool& pool);

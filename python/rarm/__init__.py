@@ -33,7 +33,9 @@ from ._rarm import (
     Step,
     TensorDescription,
     __version__,
+    active_isa,
     read_frames,
+    supported_isas,
 )
 from .wrappers import RewardWrapper, VectorRewardWrapper
 
@@ -48,5 +50,7 @@ __all__ = [
     "TensorDescription",
     "VectorRewardWrapper",
     "__version__",
+    "active_isa",
     "read_frames",
+    "supported_isas",
 ]

@@ -1,8 +1,10 @@
 // SPDX-License-Identifier: Apache-2.0
 // The `_rarm` extension module: rarm::Error as the Python exception rarm.Error, and the module's parts.
 #include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
 
 #include "bindings.h"
+#include "rarm/cpu.h"
 #include "rarm/error.h"
 #include "rarm/version.h"
 
@@ -38,6 +40,9 @@ void bind_error(py::module_& module) {
 PYBIND11_MODULE(_rarm, module) {
   module.doc() = "rarm's C++ runtime; use it through the `rarm` package.";
   module.attr("__version__") = RARM_VERSION_STRING;
+  module.def("active_isa", &rarm::active_isa,
+             "The kernel set in use (generic, avx2, avx512, avx512bf16): the best this CPU runs, or $RARM_ISA.");
+  module.def("supported_isas", &rarm::supported_isas, "Every kernel set this CPU can run, slowest first.");
   rarm::python::bind_error(module);
   rarm::python::bind_model(module);
   rarm::python::bind_reference(module);

@@ -33,9 +33,16 @@ FileAccess parse_access(const std::string& name) {
   throw Error(ErrorCode::kArgument, "access must be \"auto\", \"map\" or \"read\", got \"" + name + "\"");
 }
 
+Precision parse_precision(const std::string& name) {
+  if (name == "f32") return Precision::kF32;
+  if (name == "bf16") return Precision::kBF16;
+  throw Error(ErrorCode::kArgument, "precision must be \"f32\" or \"bf16\", got \"" + name + "\"");
+}
+
 // pybind11 holds no pointers to const; every Model method is const, so Python cannot change one.
-std::shared_ptr<Model> load(const std::filesystem::path& path, const std::string& access) {
-  const LoadOptions options{parse_access(access)};
+std::shared_ptr<Model> load(const std::filesystem::path& path, const std::string& access,
+                            const std::string& precision) {
+  const LoadOptions options{parse_access(access), parse_precision(precision)};
   py::gil_scoped_release release;
   return std::const_pointer_cast<Model>(Model::load(path.string(), options));
 }
@@ -112,15 +119,24 @@ void bind_model(py::module_& module) {
       module, "Model",
       "A loaded RARM checkpoint. Immutable; share one among any number of references, sessions and threads.")
       .def_static("load", &load, py::arg("path"), py::kw_only(), py::arg("access") = "auto",
+                  py::arg("precision") = "f32",
                   "Loads and checks a checkpoint. access: \"auto\" (memory-map, else read), \"map\" or "
-                  "\"read\". Raises rarm.Error naming the file and what is wrong.")
+                  "\"read\". precision: \"f32\", or \"bf16\" for bf16 linear layers (CPUs with AVX512-BF16; "
+                  "about twice the GEMM speed, scores within about 1e-2). Raises rarm.Error naming the file "
+                  "and what is wrong.")
       .def_static(
-          "default", [](const std::string& access) { return load(Model::default_path(), access); },
-          py::kw_only(), py::arg("access") = "auto",
+          "default",
+          [](const std::string& access, const std::string& precision) {
+            return load(Model::default_path(), access, precision);
+          },
+          py::kw_only(), py::arg("access") = "auto", py::arg("precision") = "f32",
           "Loads the default model: $RARM_MODEL, else the copy installed with rarm, else the source tree's.")
       .def_static("default_path", &Model::default_path, "Where `Model.default()` loads from.")
       .def_property_readonly("path", &Model::path)
       .def_property_readonly("config", &Model::config)
+      .def_property_readonly(
+          "precision", [](const Model& m) { return m.precision() == Precision::kBF16 ? "bf16" : "f32"; },
+          "Arithmetic of the linear layers: \"f32\" or \"bf16\".")
       .def_property_readonly("parameter_count", &Model::parameter_count,
                              "Stored parameters, LoRA adapters included, the unused mask token excluded.")
       .def_property_readonly("tensors", &Model::tensors, "Every tensor of the checkpoint, in file order.")

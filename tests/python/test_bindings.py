@@ -85,6 +85,28 @@ def test_model_access_modes(access, model):
     assert rarm.Model.load(str(MODEL_PATH), access=access).parameter_count == model.parameter_count
 
 
+def test_kernel_sets():
+    assert rarm.supported_isas()[0] == "generic"
+    assert rarm.active_isa() in rarm.supported_isas()
+
+
+def test_model_precision(model, demo):
+    assert model.precision == "f32"
+    with pytest.raises(rarm.Error, match="precision") as error:
+        rarm.Model.load(MODEL_PATH, precision="fp8")
+    assert error.value.code == "argument"
+    if "avx512bf16" not in rarm.supported_isas():
+        with pytest.raises(rarm.Error, match="AVX512-BF16"):
+            rarm.Model.load(MODEL_PATH, precision="bf16")
+        return
+    bf16 = rarm.Model.load(MODEL_PATH, precision="bf16")
+    assert bf16.precision == "bf16"
+    # The same reference in both precisions: bf16 keeps 8 significant bits, so scores move by ~1e-2, not more.
+    f32_scores = np.array(rarm.Reference.from_frames(demo, model).self_scores)
+    bf16_scores = np.array(rarm.Reference.from_frames(demo, bf16).self_scores)
+    assert 0 < np.abs(bf16_scores - f32_scores).max() < 5e-2
+
+
 def test_model_default_follows_rarm_model(monkeypatch, tmp_path):
     monkeypatch.setenv("RARM_MODEL", str(MODEL_PATH))
     assert rarm.Model.default_path() == str(MODEL_PATH)
