@@ -293,7 +293,7 @@ TEST_P(Kernels, AttentionMatchesNaiveSoftmaxAcrossTiles) {
 
 TEST_P(Kernels, AttentionWithPackedKeysMatchesNaiveSoftmax) {
   for (int64_t d : {16, 64}) {
-    for (int64_t n_k : {int64_t{1}, int64_t{5}, int64_t{80}, kMaxPackedKeys}) {
+    for (int64_t n_k : {int64_t{1}, int64_t{5}, int64_t{80}, int64_t{581}, kMaxPackedKeys}) {
       for (int64_t n_q : {1, 16, 37, 80}) {
         const Strided q(n_q, d, 24), keys(n_k, d, 25), values(n_k, d, 26);
         Strided out(n_q, d, 27);

@@ -312,7 +312,7 @@ void rope(int64_t rows, int heads, int head_dim, float* x, int64_t ldx, const fl
 
 // Query rows and keys per tile of the fused attention: a 16×256 score tile is 16 KiB, inside L1.
 constexpr int64_t kQueryTile = 16;
-constexpr int64_t kKeyTile = kMaxPackedKeys;
+constexpr int64_t kKeyTile = 256;
 
 void attention(const AttentionArgs& p) {
   alignas(64) float score_buf[kQueryTile * kKeyTile];
@@ -369,12 +369,12 @@ double measure_peak_gflops(double seconds) {
 }
 
 
-// Attention whose keys were packed by pack_weights (as an [n_k, head_dim] weight), for the comparator,
-// which packs every reference clip's keys once. Both products run on the GEMM micro-kernel; with all keys
-// in one tile the softmax needs no rescaling. Needs n_k ≤ kKeyTile and head_dim % 16 == 0 (v is read 16
-// columns at a time).
+// Attention whose keys were packed by pack_weights (as an [n_k, head_dim] weight): the comparator packs
+// every reference clip's keys once, attention() a layer's keys per call. Both products run on the GEMM
+// micro-kernel; with all keys in one tile the softmax needs no rescaling. Needs n_k ≤ kMaxPackedKeys and
+// head_dim % 16 == 0 (v is read 16 columns at a time).
 void attention_packed_keys(const AttentionArgs& p, const float* k_packed) {
-  alignas(64) float score_buf[kQueryTile * kKeyTile];
+  alignas(64) float score_buf[kQueryTile * kMaxPackedKeys];
   for (int64_t q0 = 0; q0 < p.n_q; q0 += kQueryTile) {
     const int64_t nq = std::min(kQueryTile, p.n_q - q0);
     gemm_panels(nq, p.n_k, p.head_dim, p.q + q0 * p.ldq, p.ldq, k_packed, PanelLayout{kPanelWidth * p.head_dim, kPanelWidth},

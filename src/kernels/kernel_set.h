@@ -53,8 +53,8 @@ void pack_weights_bf16(int64_t n, int64_t k, const float* w, int64_t ldw, uint16
 
 /// Largest head dimension the fused attention accepts (its accumulator tile lives on the stack).
 constexpr int64_t kMaxHeadDim = 256;
-/// Most keys attention_packed_keys takes (its score tile lives on the stack).
-constexpr int64_t kMaxPackedKeys = 256;
+/// Most keys attention_packed_keys takes (its 16-row score tile, 64 KiB, lives on the stack).
+constexpr int64_t kMaxPackedKeys = 1024;
 
 struct KernelSet {
   const char* name;  ///< "generic", "avx2", "avx512", "avx512bf16"

@@ -90,6 +90,19 @@ void attention(const Mat& q, const Mat& k, const Mat& v, int heads, Mat& out, Th
   const int64_t n = q.rows() / sequences, m = k.rows() / sequences;
   const kernels::KernelSet& kernel = kernels::active();
   out.resize(q.rows(), q.cols());
+  // Keys packed per (sequence, head) let both products run on the GEMM micro-kernel; packing costs one pass
+  // over k, against the n_q passes the scores make.
+  const bool packed_keys = head_dim % kernels::kPanelWidth == 0 && m <= kernels::kMaxPackedKeys;
+  const int64_t per_head = kernels::packed_size(m, head_dim);
+  thread_local std::vector<float> packed_scratch;
+  std::vector<float>& packed = packed_scratch;  // this thread's, also inside the tasks below
+  if (packed_keys) {
+    packed.resize(static_cast<size_t>(per_head * sequences * heads));
+    pool.parallel_for(int64_t{sequences} * heads, [&](int64_t task) {
+      const int64_t s = task / heads, c0 = task % heads * head_dim;
+      kernels::pack_weights(m, head_dim, k.data() + s * m * k.cols() + c0, k.cols(), packed.data() + task * per_head);
+    });
+  }
   const int64_t query_tiles = (n + kQueryRowTile - 1) / kQueryRowTile;
   pool.parallel_for(int64_t{sequences} * heads * query_tiles, [&](int64_t task) {
     const int64_t s = task / (heads * query_tiles), c0 = task / query_tiles % heads * head_dim;
@@ -107,7 +120,11 @@ void attention(const Mat& q, const Mat& k, const Mat& v, int heads, Mat& out, Th
     args.out = out.data() + (s * n + q0) * out.cols() + c0;
     args.ldo = out.cols();
     args.scale = 1.0f / std::sqrt(static_cast<float>(head_dim));
-    kernel.attention(args);
+    if (packed_keys) {
+      kernel.attention_packed_keys(args, packed.data() + task / query_tiles * per_head);
+    } else {
+      kernel.attention(args);
+    }
   });
 }
 
