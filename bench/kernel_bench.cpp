@@ -61,7 +61,8 @@ void gemm_bf16(benchmark::State& state, const KernelSet* k, GemmShape s) {
   set_flops(state, 2.0 * s.m * s.n * s.k);
 }
 
-void attention(benchmark::State& state, const KernelSet* k, int64_t n_q, int64_t n_k, int64_t head_dim) {
+void attention(benchmark::State& state, const KernelSet* k, int64_t n_q, int64_t n_k, int64_t head_dim,
+               bool packed_keys) {
   const auto q = random_values(n_q * head_dim, 4), keys = random_values(n_k * head_dim, 5),
              values = random_values(n_k * head_dim, 6);
   std::vector<float> out(n_q * head_dim);
@@ -78,8 +79,14 @@ void attention(benchmark::State& state, const KernelSet* k, int64_t n_q, int64_t
   args.out = out.data();
   args.ldo = head_dim;
   args.scale = 0.125f;
+  std::vector<float> packed(static_cast<size_t>(packed_size(n_k, head_dim)));
+  pack_weights(n_k, head_dim, keys.data(), head_dim, packed.data());
   for (auto _ : state) {
-    k->attention(args);
+    if (packed_keys) {
+      k->attention_packed_keys(args, packed.data());
+    } else {
+      k->attention(args);
+    }
     benchmark::DoNotOptimize(out.data());
   }
   set_flops(state, 4.0 * n_q * n_k * head_dim);
@@ -120,10 +127,19 @@ void register_all() {
         benchmark::RegisterBenchmark(("gemm_bf16/" + set + "/" + s.name).c_str(), gemm_bf16, k, s);
       }
     }
-    // rarm-tiny's encoder (69 tokens, head 64), ViT-S/16 (201 tokens) and one comparator pair (80 × 80).
-    benchmark::RegisterBenchmark(("attention/" + set + "/tiny_encoder").c_str(), attention, k, 69, 69, 64);
-    benchmark::RegisterBenchmark(("attention/" + set + "/vits_encoder").c_str(), attention, k, 201, 201, 64);
-    benchmark::RegisterBenchmark(("attention/" + set + "/comparator_pair").c_str(), attention, k, 80, 80, 64);
+    // rarm-tiny's encoder (69 tokens, head 64), ViT-S/16 (201), ViT-B/16@384 (581), one comparator pair (80),
+    // with keys as they are (online softmax over key tiles) and packed (both products on the GEMM kernel).
+    const struct {
+      const char* name;
+      int64_t tokens;
+    } attention_shapes[] = {{"tiny_encoder", 69}, {"vits_encoder", 201}, {"vitb384_encoder", 581},
+                            {"comparator_pair", 80}};
+    for (const auto& a : attention_shapes) {
+      for (bool packed : {false, true}) {
+        benchmark::RegisterBenchmark(((packed ? "attention_packed_keys/" : "attention/") + set + "/" + a.name).c_str(),
+                                     attention, k, a.tokens, a.tokens, 64, packed);
+      }
+    }
     benchmark::RegisterBenchmark(("layer_norm/" + set + "/69x192").c_str(), layer_norm, k, 69, 192);
     benchmark::RegisterBenchmark(("gelu/" + set + "/69x768").c_str(), gelu, k, 69 * 768);
     benchmark::RegisterBenchmark(("rope/" + set + "/64x3x64").c_str(), rope, k, 64, 3, 64);

@@ -209,9 +209,15 @@ std::string markdown(const json& report, const Options& o) {
       for (int refs : o.plan.refs) md << " " << cell(step(r, refs)) << " |";
       md << " " << cell(number(r, "peak_rss_mb")) << " | " << ratio(step(r, key_refs), step(ours, key_refs)) << " |\n";
     }
-    const double gflops = number(ours, "encoder_batch8_gflops");
-    md << "\nrarm's encoder at batch 8: " << cell(gflops) << " GFLOP/s = "
-       << cell(100.0 * gflops / m["peak_gflops"].get<double>()) << " % of the measured peak.\n";
+    const double peak = m["peak_gflops"].get<double>();
+    md << "\n";
+    for (const json& r : config["runs"]) {
+      if (r.contains("error") || !r.contains("encoder_batch8_gflops")) continue;
+      const double encoder = number(r, "encoder_batch8_gflops"), gemm = number(r, "mlp_gemm_gflops");
+      md << r["runtime"].get<std::string>() << " at batch 8: encoder " << cell(encoder) << " GFLOP/s ("
+         << cell(100.0 * encoder / peak) << " % of the measured f32 peak), its MLP up-projection GEMM alone "
+         << cell(gemm) << " GFLOP/s (" << cell(100.0 * gemm / peak) << " %).\n";
+    }
     for (const json& r : config["runs"]) {
       if (r.contains("max_abs_diff_vs_fp32")) {
         const std::string name = r["runtime"].get<std::string>();

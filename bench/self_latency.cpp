@@ -68,8 +68,13 @@ nlohmann::json measure_rarm(const std::string& path, const LatencyPlan& plan) {
   out["encoder_ms"] = median_ms(plan.runs, [&] { m.encode_preprocessed({batch[0]}, pool); });
   const double batch8_ms = median_ms(plan.runs, [&] { m.encode_preprocessed(batch, pool); }) / 8;
   out["encoder_batch8_ms_per_frame"] = batch8_ms;
-  // The GEMM-heavy stage's rate, to set against the machine's measured peak.
+  // The GEMM-heavy stage's rate, to set against the machine's measured peak: the whole encoder, and its
+  // largest GEMM alone (the MLP's up-projection of eight frames' tokens).
   out["encoder_batch8_gflops"] = encoder_flops(c) / (batch8_ms * 1e-3) * 1e-9;
+  const Mat tokens = random_mat(8 * (c.prefix_tokens() + c.patch_count()), c.encoder_dim, rng);
+  Mat hidden;
+  const double gemm_ms = median_ms(plan.runs, [&] { linear(tokens, m.weights.encoder.layers[0].up, hidden, pool); });
+  out["mlp_gemm_gflops"] = 2.0 * tokens.rows() * c.encoder_dim * c.encoder_mlp_dim / (gemm_ms * 1e-3) * 1e-9;
 
   // One scored step: encode the new frame, encode the clip it ends with the T−1 frames before it (kept
   // from earlier steps), score that clip against every cached reference clip, and gate the row.

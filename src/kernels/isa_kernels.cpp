@@ -374,9 +374,11 @@ double measure_peak_gflops(double seconds) {
 // micro-kernel; with all keys in one tile the softmax needs no rescaling. Needs n_k ≤ kMaxPackedKeys and
 // head_dim % 16 == 0 (v is read 16 columns at a time).
 void attention_packed_keys(const AttentionArgs& p, const float* k_packed) {
-  alignas(64) float score_buf[kQueryTile * kMaxPackedKeys];
-  for (int64_t q0 = 0; q0 < p.n_q; q0 += kQueryTile) {
-    const int64_t nq = std::min(kQueryTile, p.n_q - q0);
+  // Query rows per tile: more rows share each pass over k and v; 16 measured as fast as 24 and 48.
+  constexpr int64_t kRowsPerTile = 16;
+  alignas(64) float score_buf[kRowsPerTile * kMaxPackedKeys];
+  for (int64_t q0 = 0; q0 < p.n_q; q0 += kRowsPerTile) {
+    const int64_t nq = std::min(kRowsPerTile, p.n_q - q0);
     gemm_panels(nq, p.n_k, p.head_dim, p.q + q0 * p.ldq, p.ldq, k_packed, PanelLayout{kPanelWidth * p.head_dim, kPanelWidth},
                 nullptr, score_buf, p.n_k);
     for (int64_t r = 0; r < nq; ++r) {
