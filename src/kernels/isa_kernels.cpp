@@ -374,7 +374,7 @@ double measure_peak_gflops(double seconds) {
 // micro-kernel; with all keys in one tile the softmax needs no rescaling. Needs n_k ≤ kMaxPackedKeys and
 // head_dim % 16 == 0 (v is read 16 columns at a time).
 void attention_packed_keys(const AttentionArgs& p, const float* k_packed) {
-  // Query rows per tile: more rows share each pass over k and v; 16 measured as fast as 24 and 48.
+  // Query rows per tile: more rows share each pass over k and v; 16 and 24 measured alike, 12 and 48 slower.
   constexpr int64_t kRowsPerTile = 16;
   alignas(64) float score_buf[kRowsPerTile * kMaxPackedKeys];
   for (int64_t q0 = 0; q0 < p.n_q; q0 += kRowsPerTile) {
