@@ -12,6 +12,8 @@
 
 #if defined(__SSE2__)
 #include <immintrin.h>
+#elif defined(__ARM_NEON)
+#include <arm_neon.h>
 #endif
 
 #define Eigen RARM_EIGEN_NS
@@ -63,6 +65,14 @@ inline Vec madd(Vec a, Vec b, Vec c) { return _mm_add_ps(_mm_mul_ps(a, b), c); }
 inline float first_lane(Vec v) { return _mm_cvtss_f32(v); }
 inline Vec load(const float* p) { return _mm_loadu_ps(p); }
 inline void store(float* p, Vec v) { _mm_storeu_ps(p, v); }
+#elif defined(__ARM_NEON)
+using Vec = float32x4_t;
+constexpr int kLanes = 4, kFlopsPerLaneOp = 2;
+inline Vec splat(float v) { return vdupq_n_f32(v); }
+inline Vec madd(Vec a, Vec b, Vec c) { return vfmaq_f32(c, a, b); }
+inline float first_lane(Vec v) { return vgetq_lane_f32(v, 0); }
+inline Vec load(const float* p) { return vld1q_f32(p); }
+inline void store(float* p, Vec v) { vst1q_f32(p, v); }
 #else
 using Vec = float;
 constexpr int kLanes = 1, kFlopsPerLaneOp = 2;
