@@ -49,6 +49,7 @@ inline Vec madd(Vec a, Vec b, Vec c) { return _mm512_fmadd_ps(a, b, c); }
 inline float first_lane(Vec v) { return _mm512_cvtss_f32(v); }
 inline Vec load(const float* p) { return _mm512_loadu_ps(p); }
 inline void store(float* p, Vec v) { _mm512_storeu_ps(p, v); }
+inline Vec add(Vec a, Vec b) { return _mm512_add_ps(a, b); }
 #elif defined(__FMA__)
 using Vec = __m256;
 constexpr int kLanes = 8, kFlopsPerLaneOp = 2;
@@ -57,6 +58,7 @@ inline Vec madd(Vec a, Vec b, Vec c) { return _mm256_fmadd_ps(a, b, c); }
 inline float first_lane(Vec v) { return _mm256_cvtss_f32(v); }
 inline Vec load(const float* p) { return _mm256_loadu_ps(p); }
 inline void store(float* p, Vec v) { _mm256_storeu_ps(p, v); }
+inline Vec add(Vec a, Vec b) { return _mm256_add_ps(a, b); }
 #elif defined(__SSE2__)
 using Vec = __m128;
 constexpr int kLanes = 4, kFlopsPerLaneOp = 2;  // one multiply and one add
@@ -65,6 +67,7 @@ inline Vec madd(Vec a, Vec b, Vec c) { return _mm_add_ps(_mm_mul_ps(a, b), c); }
 inline float first_lane(Vec v) { return _mm_cvtss_f32(v); }
 inline Vec load(const float* p) { return _mm_loadu_ps(p); }
 inline void store(float* p, Vec v) { _mm_storeu_ps(p, v); }
+inline Vec add(Vec a, Vec b) { return _mm_add_ps(a, b); }
 #elif defined(__ARM_NEON)
 using Vec = float32x4_t;
 constexpr int kLanes = 4, kFlopsPerLaneOp = 2;
@@ -73,6 +76,7 @@ inline Vec madd(Vec a, Vec b, Vec c) { return vfmaq_f32(c, a, b); }
 inline float first_lane(Vec v) { return vgetq_lane_f32(v, 0); }
 inline Vec load(const float* p) { return vld1q_f32(p); }
 inline void store(float* p, Vec v) { vst1q_f32(p, v); }
+inline Vec add(Vec a, Vec b) { return vaddq_f32(a, b); }
 #else
 using Vec = float;
 constexpr int kLanes = 1, kFlopsPerLaneOp = 2;
@@ -81,6 +85,7 @@ inline Vec madd(Vec a, Vec b, Vec c) { return a * b + c; }
 inline float first_lane(Vec v) { return v; }
 inline Vec load(const float* p) { return *p; }
 inline void store(float* p, Vec v) { *p = v; }
+inline Vec add(Vec a, Vec b) { return a + b; }
 #endif
 
 
@@ -91,16 +96,24 @@ constexpr int kPanelVecs = static_cast<int>(kPanelWidth) / kLanes;
 constexpr int kRows = kPanelVecs >= 12 ? 1 : 12 / kPanelVecs;
 constexpr int kTilePanels = kLanes == 16 ? 2 : 1;
 
-// Writes one panel's rows of a finished tile: plain, with bias, or added to what c holds.
-template <typename Store>
-void write_panel(const Store& store_row, int rows, const float* bias, int64_t cols, bool accumulate, float* c,
-                 int64_t ldc) {
-  alignas(64) float tile[kPanelWidth];
-  for (int r = 0; r < rows; ++r) {
-    store_row(r, tile);
-    float* out = c + r * ldc;
-    for (int64_t l = 0; l < cols; ++l) out[l] = accumulate ? out[l] + tile[l] : (bias ? tile[l] + bias[l] : tile[l]);
+// Writes one row of one panel of a finished tile (kPanelVecs accumulators) to out: plus bias, or added to
+// what out holds. Full panels go straight from the registers; a partial one (cols < 16) through the stack.
+inline void write_row(const Vec* acc, const float* bias, int64_t cols, bool accumulate, float* out) {
+  if (cols == kPanelWidth) {
+    for (int v = 0; v < kPanelVecs; ++v) {
+      Vec x = acc[v];
+      if (accumulate) {
+        x = add(x, load(out + v * kLanes));
+      } else if (bias) {
+        x = add(x, load(bias + v * kLanes));
+      }
+      store(out + v * kLanes, x);
+    }
+    return;
   }
+  alignas(64) float tile[kPanelWidth];
+  for (int v = 0; v < kPanelVecs; ++v) store(tile + v * kLanes, acc[v]);
+  for (int64_t l = 0; l < cols; ++l) out[l] = accumulate ? out[l] + tile[l] : (bias ? tile[l] + bias[l] : tile[l]);
 }
 
 // Where the values of b's panels lie: panel p, input q at b + p·panel_step + q·k_step (16 floats each).
@@ -129,9 +142,10 @@ void panel_tile(int64_t k, const float* a, int64_t lda, const float* panels, Pan
   }
   for (int p = 0; p < Panels; ++p) {
     const int64_t col = p * kPanelWidth;
-    write_panel([&](int r, float* tile) {
-      for (int v = 0; v < kPanelVecs; ++v) store(tile + v * kLanes, acc[r][p * kPanelVecs + v]);
-    }, Rows, bias ? bias + col : nullptr, std::min(kPanelWidth, n_left - col), false, c + col, ldc);
+    for (int r = 0; r < Rows; ++r) {
+      write_row(&acc[r][p * kPanelVecs], bias ? bias + col : nullptr, std::min(kPanelWidth, n_left - col), false,
+                c + r * ldc + col);
+    }
   }
 }
 
@@ -201,8 +215,10 @@ void bf16_tile(int64_t pairs, int64_t k_pairs, const uint32_t* a, const uint16_t
   }
   for (int p = 0; p < Panels; ++p) {
     const int64_t col = p * kPanelWidth;
-    write_panel([&](int r, float* tile) { _mm512_store_ps(tile, acc[r][p]); }, Rows, bias ? bias + col : nullptr,
-                std::min(kPanelWidth, n_left - col), accumulate, c + col, ldc);
+    for (int r = 0; r < Rows; ++r) {
+      write_row(&acc[r][p], bias ? bias + col : nullptr, std::min(kPanelWidth, n_left - col), accumulate,
+                c + r * ldc + col);
+    }
   }
 }
 

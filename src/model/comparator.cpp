@@ -104,28 +104,30 @@ std::vector<float> Comparator::score_all(const QueryClip& query,
 void Comparator::score_all(const QueryClip& query, const std::vector<const ReferenceClip*>& refs,
                            ThreadPool& pool, std::vector<float>& scores) const {
   const int64_t M = static_cast<int64_t>(refs.size()), n = query.q.rows(), C = config_.temporal_dim;
-  const int heads = config_.comparator_heads;
-  // Attention outputs of all pairs stacked: rows [j·n, (j+1)·n) belong to reference j. Each (pair, head)
-  // task writes its own block, so the result does not depend on the thread count.
-  // This thread's scratch, named through references: inside the tasks below, which run on other threads
-  // too, the thread_local names would mean those threads' own (empty) copies.
-  thread_local Mat a_scratch, z_scratch, h_scratch, u_scratch;
-  Mat &a = a_scratch, &z = z_scratch, &h = h_scratch, &u = u_scratch;
-  a.resize(M * n, C);
-  pool.parallel_for(M * heads, [&](int64_t task) {
-    attend(query, *refs[task / heads], static_cast<int>(task % heads), a.row(task / heads * n).data());
-  });
-  // linear() computes each row as if alone, so every score is bit-identical to score() of its pair.
-  linear(a, weights_.o, z, pool);
-  h.resize(z.rows(), z.cols());
-  pool.parallel_for(M, [&](int64_t j) {
-    add_residual_rows(z, j * n, query.x);
-    layer_norm_rows(z, j * n, n, weights_.norm_z, h);
-  });
-  linear(h, weights_.down, u, pool);
-  gelu(u);
+  const int64_t c = config_.comparator_proj_dim, rows = kPairBlock * n;
   scores.resize(M);
-  for (int64_t j = 0; j < M; ++j) scores[j] = head(u, j * n, n);
+  // Blocks of pairs run start to end in one task, so their intermediates (kPairBlock·n rows) stay in cache:
+  // staged over all M pairs at once, the step moved ~60 MB through memory and ran at memory speed.
+  pool.parallel_for((M + kPairBlock - 1) / kPairBlock, [&](int64_t block) {
+    const int64_t j0 = block * kPairBlock, pairs = std::min(kPairBlock, M - j0);
+    thread_local Mat a, z, h, u;  // the running thread's own, sized once
+    a.resize(rows, C);
+    z.resize(rows, C);
+    h.resize(rows, C);
+    u.resize(rows, c);
+    for (int64_t j = 0; j < pairs; ++j) {
+      for (int head = 0; head < config_.comparator_heads; ++head) attend(query, *refs[j0 + j], head, a.row(j * n).data());
+    }
+    // linear_rows computes each row as linear() would, so every score is bit-identical to score() of its pair.
+    linear_rows(a.data(), C, pairs * n, weights_.o, z.data(), C);
+    for (int64_t j = 0; j < pairs; ++j) {
+      add_residual_rows(z, j * n, query.x);
+      layer_norm_rows(z, j * n, n, weights_.norm_z, h);
+    }
+    linear_rows(h.data(), C, pairs * n, weights_.down, u.data(), c);
+    gelu_rows(u, 0, pairs * n);
+    for (int64_t j = 0; j < pairs; ++j) scores[j0 + j] = head(u, j * n, n);
+  });
 }
 
 float Comparator::head(const Mat& u, int64_t first, int64_t rows) const {

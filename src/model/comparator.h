@@ -55,6 +55,8 @@ class Comparator {
   const ComparatorWeights& weights_;
   RopeTable rope_;
 
+  // Pairs per task of score_all.
+  static constexpr int64_t kPairBlock = 4;
   // Attention of every query row to `ref` for one head, into that head's columns of out_rows [n, C].
   void attend(const QueryClip& query, const ReferenceClip& ref, int head, float* out_rows) const;
   // The head on rows [first, first + rows) of GELU(down(LN(z))): the pair's score.

@@ -28,30 +28,48 @@ void Linear::pack(Precision precision) {
   }
 }
 
-void linear(const Mat& x, const Linear& layer, Mat& out, ThreadPool& pool) {
+namespace {
+
+// Columns [c0, c0 + cols) of rows × layer for `rows` rows of x, on the calling thread.
+void linear_tile(const float* x, int64_t ldx, int64_t rows, const Linear& layer, int64_t c0, int64_t cols, float* out,
+                 int64_t ldo) {
+  const kernels::KernelSet& k = kernels::active();
+  const int64_t depth = layer.in_dim();
+  const float* bias = layer.bias.size() ? layer.bias.data() + c0 : nullptr;
+  if (!layer.packed_bf16.empty()) {
+    const int64_t padded = (depth + 1) / 2 * 2;  // bf16 panels hold whole input pairs
+    k.gemm_packed_bf16(rows, cols, depth, x, ldx, layer.packed_bf16.data() + c0 * padded, bias, out + c0, ldo);
+  } else {
+    k.gemm_packed(rows, cols, depth, x, ldx, layer.packed.data() + c0 * depth, bias, out + c0, ldo);
+  }
+}
+
+void check_packed(const Linear& layer, int64_t in_cols) {
   const bool bf16 = !layer.packed_bf16.empty();
-  RARM_CHECK((bf16 || !layer.packed.empty()) && x.cols() == layer.in_dim(), ErrorCode::kInternal,
-             "linear: input has ", x.cols(), " columns for a layer of ", layer.in_dim(),
+  RARM_CHECK((bf16 || !layer.packed.empty()) && in_cols == layer.in_dim(), ErrorCode::kInternal,
+             "linear: input has ", in_cols, " columns for a layer of ", layer.in_dim(),
              bf16 || !layer.packed.empty() ? "" : " that was never packed");
   RARM_CHECK(!bf16 || kernels::active().gemm_packed_bf16, ErrorCode::kInternal,
              "linear: bf16 weights but kernel set '", kernels::active().name, "' has no bf16 GEMM");
+}
+
+}  // namespace
+
+void linear(const Mat& x, const Linear& layer, Mat& out, ThreadPool& pool) {
+  check_packed(layer, x.cols());
   const int64_t m = x.rows(), n = layer.out_dim();
   out.resize(m, n);
-  const kernels::KernelSet& k = kernels::active();
-  const float* bias = layer.bias.size() ? layer.bias.data() : nullptr;
   const int64_t row_tiles = (m + kRowTile - 1) / kRowTile, column_tiles = (n + kColumnTile - 1) / kColumnTile;
   pool.parallel_for(row_tiles * column_tiles, [&](int64_t task) {
     const int64_t r0 = task / column_tiles * kRowTile, c0 = task % column_tiles * kColumnTile;
-    const int64_t rows = std::min(kRowTile, m - r0), cols = std::min(kColumnTile, n - c0);
-    if (bf16) {
-      const int64_t depth = (x.cols() + 1) / 2 * 2;  // bf16 panels hold whole input pairs
-      k.gemm_packed_bf16(rows, cols, x.cols(), x.row(r0).data(), x.cols(), layer.packed_bf16.data() + c0 * depth,
-                         bias ? bias + c0 : nullptr, out.row(r0).data() + c0, out.cols());
-    } else {
-      k.gemm_packed(rows, cols, x.cols(), x.row(r0).data(), x.cols(), layer.packed.data() + c0 * x.cols(),
-                    bias ? bias + c0 : nullptr, out.row(r0).data() + c0, out.cols());
-    }
+    linear_tile(x.row(r0).data(), x.cols(), std::min(kRowTile, m - r0), layer, c0, std::min(kColumnTile, n - c0),
+                out.row(r0).data(), out.cols());
   });
+}
+
+void linear_rows(const float* x, int64_t ldx, int64_t rows, const Linear& layer, float* out, int64_t ldo) {
+  check_packed(layer, layer.in_dim());
+  linear_tile(x, ldx, rows, layer, 0, layer.out_dim(), out, ldo);
 }
 
 void layer_norm(const Mat& x, const LayerNorm& norm, Mat& out) {
@@ -65,7 +83,11 @@ void layer_norm_rows(const Mat& x, int64_t first, int64_t count, const LayerNorm
                                norm.bias.data(), norm.eps, out.row(first).data(), out.cols());
 }
 
-void gelu(Mat& x) { kernels::active().gelu(x.size(), x.data()); }
+void gelu(Mat& x) { gelu_rows(x, 0, x.rows()); }
+
+void gelu_rows(Mat& x, int64_t first, int64_t count) {
+  kernels::active().gelu(count * x.cols(), x.row(first).data());
+}
 
 void add_residual(Mat& x, const Mat& y, const RowVec* scale) {
   kernels::active().add_scaled(x.rows(), x.cols(), x.data(), x.cols(), y.data(), y.cols(),

@@ -44,6 +44,9 @@ struct RopeTable {
 /// out = x·Wᵀ + b (out is resized); the layer must be packed. Every row comes out bit-identical whatever
 /// the thread count and whatever other rows x holds (stacked sequences are computed as if alone).
 void linear(const Mat& x, const Linear& layer, Mat& out, ThreadPool& pool);
+/// The same for `rows` rows of x (leading dimension ldx) into out (ldo), on the calling thread alone: for
+/// work that is already split across threads. Bit-identical to `linear`'s rows.
+void linear_rows(const float* x, int64_t ldx, int64_t rows, const Linear& layer, float* out, int64_t ldo);
 /// Row-wise LayerNorm (biased variance), out may alias x.
 void layer_norm(const Mat& x, const LayerNorm& norm, Mat& out);
 /// LayerNorm of rows [first, first + count) of x into the same rows of out, which must have x's shape
@@ -51,6 +54,8 @@ void layer_norm(const Mat& x, const LayerNorm& norm, Mat& out);
 void layer_norm_rows(const Mat& x, int64_t first, int64_t count, const LayerNorm& norm, Mat& out);
 /// Exact (erf) GELU in place.
 void gelu(Mat& x);
+/// GELU of rows [first, first + count) of x, in place.
+void gelu_rows(Mat& x, int64_t first, int64_t count);
 /// x += y, or x += y ⊙ scale per column when `scale` is given (LayerScale).
 void add_residual(Mat& x, const Mat& y, const RowVec* scale = nullptr);
 /// Rows [first, first + y.rows()) of x += y.
