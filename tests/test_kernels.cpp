@@ -239,9 +239,9 @@ TEST_P(Kernels, RopeRotatesEachHeadsHalves) {
   }
 }
 
-// Checks out [n_q, d] against softmax(q·kᵀ·scale)·v computed in double.
+// Checks out [n_q, d] against softmax(q·kᵀ·scale)·v computed in double, to `tolerance`.
 void expect_attention(const Strided& q, const Strided& keys, const Strided& values, const Strided& out, double scale,
-                      const char* set) {
+                      const char* set, double tolerance = 2e-5) {
   const int64_t n_q = q.rows, n_k = keys.rows, d = q.cols;
   for (int64_t r = 0; r < n_q; ++r) {
     std::vector<double> logits(static_cast<size_t>(n_k));
@@ -256,7 +256,7 @@ void expect_attention(const Strided& q, const Strided& keys, const Strided& valu
     for (int64_t c = 0; c < d; ++c) {
       double want = 0;
       for (int64_t j = 0; j < n_k; ++j) want += logits[j] / total * values.at(j, c);
-      ASSERT_NEAR(out.at(r, c), want, 2e-5) << set << " n_q " << n_q << " n_k " << n_k << " d " << d;
+      ASSERT_NEAR(out.at(r, c), want, tolerance) << set << " n_q " << n_q << " n_k " << n_k << " d " << d;
     }
   }
 }
@@ -304,6 +304,35 @@ TEST_P(Kernels, AttentionWithPackedKeysMatchesNaiveSoftmax) {
       }
     }
   }
+}
+
+TEST_P(Kernels, Bf16AttentionIsNearTheF32Result) {
+  if (!k().attention_bf16) GTEST_SKIP() << k().name << " has no bf16 attention";
+  for (int64_t d : {16, 24, 64}) {
+    for (int64_t n_k : {int64_t{1}, int64_t{7}, int64_t{80}, int64_t{581}}) {
+      for (int64_t n_q : {1, 16, 37}) {
+        const Strided q(n_q, d, 28), keys(n_k, d, 29), values(n_k, d, 30);
+        Strided out(n_q, d, 31);
+        std::vector<uint16_t> k16(static_cast<size_t>(packed_size_bf16(n_k, d))),
+            v16(static_cast<size_t>(packed_size_bf16(d, n_k)));
+        pack_weights_bf16(n_k, d, keys.data(), keys.ld, k16.data());
+        pack_transposed_bf16(d, n_k, values.data(), values.ld, v16.data());
+        k().attention_bf16(attention_args(q, keys, values, out, 0.3f), k16.data(), v16.data());
+        // Unit-variance inputs: bf16's 2^-8 relative rounding of q, k, the probabilities and v moves outputs
+        // (weighted means of v, |v| ≲ 4) by well under 0.05.
+        expect_attention(q, keys, values, out, 0.3f, k().name, 0.05);
+      }
+    }
+  }
+}
+
+TEST(Packing, TransposedBf16PacksTheTranspose) {
+  const float w[3 * 2] = {1, 2, 3, 4, 5, 6};  // [k = 3, n = 2]: row = input
+  std::vector<uint16_t> packed(static_cast<size_t>(packed_size_bf16(2, 3))), expected(packed.size());
+  const float transposed[2 * 3] = {1, 3, 5, 2, 4, 6};
+  pack_transposed_bf16(2, 3, w, 2, packed.data());
+  pack_weights_bf16(2, 3, transposed, 3, expected.data());
+  EXPECT_EQ(packed, expected);
 }
 
 TEST_P(Kernels, PeakMeasurementIsPositive) { EXPECT_GT(k().measure_peak_gflops(0.01), 0.1); }

@@ -273,6 +273,7 @@ void gemm_packed_bf16(int64_t m, int64_t n, int64_t k, const float* a, int64_t l
 constexpr auto gemm_packed_bf16 = nullptr;
 #endif
 
+
 // Σ term(x[i]) in an order fixed by n alone. Eigen's own reductions start at the first aligned element,
 // so their rounding would change with where the allocator put the row.
 template <typename Term>
@@ -395,6 +396,16 @@ double measure_peak_gflops(double seconds) {
 }
 
 
+// Rows of one attention score tile: softmax(scale · row) in place, each row normalised to sum 1.
+void softmax_rows(float* scores, int64_t rows, int64_t cols, float scale) {
+  for (int64_t r = 0; r < rows; ++r) {
+    Row row(scores + r * cols, cols);
+    row *= scale;
+    row = (row - row.maxCoeff()).exp();
+    row *= 1.0f / ordered_sum(row.data(), cols, [](const auto& v) { return v; });
+  }
+}
+
 // Attention whose keys were packed by pack_weights (as an [n_k, head_dim] weight): the comparator packs
 // every reference clip's keys once, attention() a layer's keys per call. Both products run on the GEMM
 // micro-kernel; with all keys in one tile the softmax needs no rescaling. Needs n_k ≤ kMaxPackedKeys and
@@ -407,20 +418,31 @@ void attention_packed_keys(const AttentionArgs& p, const float* k_packed) {
     const int64_t nq = std::min(kRowsPerTile, p.n_q - q0);
     gemm_panels(nq, p.n_k, p.head_dim, p.q + q0 * p.ldq, p.ldq, k_packed, PanelLayout{kPanelWidth * p.head_dim, kPanelWidth},
                 nullptr, score_buf, p.n_k);
-    for (int64_t r = 0; r < nq; ++r) {
-      Row row(score_buf + r * p.n_k, p.n_k);
-      row *= p.scale;
-      row = (row - row.maxCoeff()).exp();
-      row *= 1.0f / ordered_sum(row.data(), p.n_k, [](const auto& v) { return v; });
-    }
+    softmax_rows(score_buf, nq, p.n_k, p.scale);
     gemm_panels(nq, p.head_dim, p.n_k, score_buf, p.n_k, p.v, PanelLayout{kPanelWidth, p.ldv}, nullptr,
                 p.out + q0 * p.ldo, p.ldo);
   }
 }
+
+#if defined(__AVX512BF16__)
+// attention_packed_keys with both products on the bf16 GEMM (queries and probabilities rounded on the fly).
+void attention_bf16(const AttentionArgs& p, const uint16_t* k_packed, const uint16_t* v_packed) {
+  constexpr int64_t kRowsPerTile = 16;
+  alignas(64) float score_buf[kRowsPerTile * kMaxPackedKeys];
+  for (int64_t q0 = 0; q0 < p.n_q; q0 += kRowsPerTile) {
+    const int64_t nq = std::min(kRowsPerTile, p.n_q - q0);
+    gemm_packed_bf16(nq, p.n_k, p.head_dim, p.q + q0 * p.ldq, p.ldq, k_packed, nullptr, score_buf, p.n_k);
+    softmax_rows(score_buf, nq, p.n_k, p.scale);
+    gemm_packed_bf16(nq, p.head_dim, p.n_k, score_buf, p.n_k, v_packed, nullptr, p.out + q0 * p.ldo, p.ldo);
+  }
+}
+#else
+constexpr auto attention_bf16 = nullptr;
+#endif
 }  // namespace
 
 extern const KernelSet kKernels;
 const KernelSet kKernels = {RARM_STRINGIFY(RARM_ISA_NS), gemm_packed, gemm_packed_bf16, layer_norm, gelu, add_scaled,
-                            rope, attention, attention_packed_keys, measure_peak_gflops};
+                            rope, attention, attention_packed_keys, attention_bf16, measure_peak_gflops};
 
 }  // namespace rarm::kernels::RARM_ISA_NS

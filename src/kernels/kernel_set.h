@@ -50,6 +50,8 @@ inline int64_t packed_size_bf16(int64_t n, int64_t k) {
 /// pack_weights in bfloat16 for AVX512-BF16's pairwise dot product: panel p, input pair q holds, for each of
 /// its 16 outputs o, bf16(w[o, 2q]) then bf16(w[o, 2q + 1]) (zero past n and k).
 void pack_weights_bf16(int64_t n, int64_t k, const float* w, int64_t ldw, uint16_t* packed);
+/// pack_weights_bf16 of the transpose: w is [k, n] (row = input), as attention's values are.
+void pack_transposed_bf16(int64_t n, int64_t k, const float* w, int64_t ldw, uint16_t* packed);
 
 /// Largest head dimension the fused attention accepts (its accumulator tile lives on the stack).
 constexpr int64_t kMaxHeadDim = 256;
@@ -81,6 +83,10 @@ struct KernelSet {
   /// `attention` with the keys given packed by pack_weights as an [n_k, head_dim] weight (args.k unused).
   /// Needs n_k ≤ kMaxPackedKeys and head_dim a multiple of kPanelWidth.
   void (*attention_packed_keys)(const AttentionArgs& args, const float* k_packed);
+  /// `attention` in bf16 (f32 softmax and accumulation): keys packed by pack_weights_bf16 as an
+  /// [n_k, head_dim] weight, values by pack_transposed_bf16 as [head_dim, n_k] (args.k and args.v unused).
+  /// Needs n_k ≤ kMaxPackedKeys. Null in sets without AVX512-BF16.
+  void (*attention_bf16)(const AttentionArgs& args, const uint16_t* k_packed, const uint16_t* v_packed);
   /// Peak f32 multiply-add rate of one core in GFLOP/s, measured by a register-only FMA loop.
   double (*measure_peak_gflops)(double seconds);
 };

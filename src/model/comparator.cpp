@@ -43,12 +43,24 @@ ReferenceClip Comparator::reference(const Mat& clip, ThreadPool& pool) const {
   linear(h, weights_.v, out.v, pool);
   apply_rope(out.k, config_.comparator_heads, rope_, 0);
   const int64_t head_dim = config_.temporal_dim / config_.comparator_heads, keys = out.k.rows();
-  if (head_dim % kernels::kPanelWidth == 0 && keys <= kernels::kMaxPackedKeys) {
+  const int heads = config_.comparator_heads;
+  if (bf16() && keys <= kernels::kMaxPackedKeys) {
+    // A bf16 model attends in bf16 too: keys and values packed per head for the bf16 GEMM.
+    const int64_t k_size = kernels::packed_size_bf16(keys, head_dim), v_size = kernels::packed_size_bf16(head_dim, keys);
+    out.k_bf16.resize(static_cast<size_t>(k_size * heads));
+    out.v_bf16.resize(static_cast<size_t>(v_size * heads));
+    for (int head = 0; head < heads; ++head) {
+      kernels::pack_weights_bf16(keys, head_dim, out.k.data() + head * head_dim, out.k.cols(),
+                                 out.k_bf16.data() + head * k_size);
+      kernels::pack_transposed_bf16(head_dim, keys, out.v.data() + head * head_dim, out.v.cols(),
+                                    out.v_bf16.data() + head * v_size);
+    }
+  } else if (head_dim % kernels::kPanelWidth == 0 && keys <= kernels::kMaxPackedKeys) {
     const int64_t per_head = kernels::packed_size(keys, head_dim);
-    out.k_packed.resize(static_cast<size_t>(per_head * config_.comparator_heads));
-    for (int head = 0; head < config_.comparator_heads; ++head) {
+    out.k_packed.resize(static_cast<size_t>(per_head * heads));
+    for (int head = 0; head < heads; ++head) {
       kernels::pack_weights(keys, head_dim, out.k.data() + head * head_dim, out.k.cols(),
-                           out.k_packed.data() + head * per_head);
+                            out.k_packed.data() + head * per_head);
     }
   }
   return out;
@@ -70,10 +82,13 @@ void Comparator::attend(const QueryClip& query, const ReferenceClip& ref, int he
   args.ldo = C;
   args.scale = 1.0f / std::sqrt(static_cast<float>(head_dim));
   const kernels::KernelSet& kernel = kernels::active();
-  if (ref.k_packed.empty()) {
-    kernel.attention(args);
-  } else {
+  if (!ref.k_bf16.empty()) {
+    kernel.attention_bf16(args, ref.k_bf16.data() + head * kernels::packed_size_bf16(args.n_k, head_dim),
+                          ref.v_bf16.data() + head * kernels::packed_size_bf16(head_dim, args.n_k));
+  } else if (!ref.k_packed.empty()) {
     kernel.attention_packed_keys(args, ref.k_packed.data() + head * kernels::packed_size(args.n_k, head_dim));
+  } else {
+    kernel.attention(args);
   }
 }
 

@@ -17,12 +17,14 @@ struct QueryClip {
   Mat q;
 };
 
-/// Cached projections of a reference clip: K with temporal RoPE, and V; K also packed per head for the
-/// attention kernel (kernels::attention_packed_keys) when the shapes allow it.
+/// Cached projections of a reference clip: K with temporal RoPE, and V; packed per head for the attention
+/// kernels when the shapes allow it: K in f32 (kernels::attention_packed_keys), or K and V in bf16 for a
+/// bf16 model (kernels::attention_bf16).
 struct ReferenceClip {
   Mat k;
   Mat v;
   std::vector<float> k_packed;
+  std::vector<uint16_t> k_bf16, v_bf16;
 };
 
 /// Intermediate values of one pair, for tests and debugging.
@@ -55,6 +57,8 @@ class Comparator {
   const ComparatorWeights& weights_;
   RopeTable rope_;
 
+  // Whether the model was loaded with bf16 linear layers (Precision::kBF16); it then attends in bf16 too.
+  bool bf16() const { return !weights_.q.packed_bf16.empty(); }
   // Pairs per task of score_all.
   static constexpr int64_t kPairBlock = 4;
   // Attention of every query row to `ref` for one head, into that head's columns of out_rows [n, C].
