@@ -61,8 +61,10 @@ void gemm_bf16(benchmark::State& state, const KernelSet* k, GemmShape s) {
   set_flops(state, 2.0 * s.m * s.n * s.k);
 }
 
+enum class KeyLayout { kAsIs, kPacked, kBf16 };
+
 void attention(benchmark::State& state, const KernelSet* k, int64_t n_q, int64_t n_k, int64_t head_dim,
-               bool packed_keys) {
+               KeyLayout layout) {
   const auto q = random_values(n_q * head_dim, 4), keys = random_values(n_k * head_dim, 5),
              values = random_values(n_k * head_dim, 6);
   std::vector<float> out(n_q * head_dim);
@@ -81,11 +83,15 @@ void attention(benchmark::State& state, const KernelSet* k, int64_t n_q, int64_t
   args.scale = 0.125f;
   std::vector<float> packed(static_cast<size_t>(packed_size(n_k, head_dim)));
   pack_weights(n_k, head_dim, keys.data(), head_dim, packed.data());
+  std::vector<uint16_t> k16(static_cast<size_t>(packed_size_bf16(n_k, head_dim))),
+      v16(static_cast<size_t>(packed_size_bf16(head_dim, n_k)));
+  pack_weights_bf16(n_k, head_dim, keys.data(), head_dim, k16.data());
+  pack_transposed_bf16(head_dim, n_k, values.data(), head_dim, v16.data());
   for (auto _ : state) {
-    if (packed_keys) {
-      k->attention_packed_keys(args, packed.data());
-    } else {
-      k->attention(args);
+    switch (layout) {
+      case KeyLayout::kAsIs: k->attention(args); break;
+      case KeyLayout::kPacked: k->attention_packed_keys(args, packed.data()); break;
+      case KeyLayout::kBf16: k->attention_bf16(args, k16.data(), v16.data()); break;
     }
     benchmark::DoNotOptimize(out.data());
   }
@@ -128,16 +134,21 @@ void register_all() {
       }
     }
     // rarm-tiny's encoder (69 tokens, head 64), ViT-S/16 (201), ViT-B/16@384 (581), one comparator pair (80),
-    // with keys as they are (online softmax over key tiles) and packed (both products on the GEMM kernel).
+    // with keys as they are (online softmax over key tiles), packed (both products on the GEMM kernel) and in
+    // bf16 (keys and values packed for the bf16 GEMM).
     const struct {
       const char* name;
       int64_t tokens;
     } attention_shapes[] = {{"tiny_encoder", 69}, {"vits_encoder", 201}, {"vitb384_encoder", 581},
                             {"comparator_pair", 80}};
     for (const auto& a : attention_shapes) {
-      for (bool packed : {false, true}) {
-        benchmark::RegisterBenchmark(((packed ? "attention_packed_keys/" : "attention/") + set + "/" + a.name).c_str(),
-                                     attention, k, a.tokens, a.tokens, 64, packed);
+      benchmark::RegisterBenchmark(("attention/" + set + "/" + a.name).c_str(), attention, k, a.tokens, a.tokens,
+                                   64, KeyLayout::kAsIs);
+      benchmark::RegisterBenchmark(("attention_packed_keys/" + set + "/" + a.name).c_str(), attention, k, a.tokens,
+                                   a.tokens, 64, KeyLayout::kPacked);
+      if (k->attention_bf16) {
+        benchmark::RegisterBenchmark(("attention_bf16/" + set + "/" + a.name).c_str(), attention, k, a.tokens,
+                                     a.tokens, 64, KeyLayout::kBf16);
       }
     }
     benchmark::RegisterBenchmark(("layer_norm/" + set + "/69x192").c_str(), layer_norm, k, 69, 192);
