@@ -1,7 +1,8 @@
 // SPDX-License-Identifier: Apache-2.0
 // The building blocks every stage uses: row-major f32 matrices (one token per row), Linear, LayerNorm,
-// GELU, multi-head attention and rotary embeddings. Work is split into fixed row chunks or heads, so the
-// result is the same for any thread count.
+// GELU, multi-head attention and rotary embeddings, computed by the active kernel set (kernels/kernel_set.h).
+// Work is split into tiles whose results do not depend on the split, so the result is the same for any
+// thread count.
 #pragma once
 
 #include <vector>
