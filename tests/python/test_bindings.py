@@ -1,7 +1,10 @@
 # SPDX-License-Identifier: Apache-2.0
 """The `rarm` Python bindings against the C++ runtime, on the tiny test model (image 32, clip 3, stride 2)."""
 import gc
+import os
 import pathlib
+import subprocess
+import sys
 import threading
 import time
 
@@ -88,6 +91,40 @@ def test_model_access_modes(access, model):
 def test_kernel_sets():
     assert rarm.supported_isas()[0] == "generic"
     assert rarm.active_isa() in rarm.supported_isas()
+
+
+FORCED_SET_SCRIPT = """
+import sys, numpy as np
+sys.path.insert(0, sys.argv[1])
+import rarm
+frames = np.load(sys.argv[2])
+reference = rarm.Reference.from_frames(list(frames), rarm.Model.load(sys.argv[3]))
+print(rarm.active_isa())
+np.save(sys.argv[4], np.asarray(reference.self_scores))
+"""
+
+
+def run_with_kernel_set(isa, demo, tmp_path):
+    frames = tmp_path / "frames.npy"
+    np.save(frames, np.stack(demo))
+    out = tmp_path / f"scores-{isa}.npy"
+    env = dict(os.environ, RARM_ISA=isa)
+    package_dir = pathlib.Path(rarm.__file__).resolve().parents[1]
+    result = subprocess.run([sys.executable, "-c", FORCED_SET_SCRIPT, str(package_dir), str(frames), str(MODEL_PATH),
+                             str(out)], env=env, capture_output=True, text=True)
+    return result, out
+
+
+def test_every_kernel_set_gives_the_same_scores(demo, tmp_path):
+    # $RARM_ISA forces a set; each must reproduce this process's scores to the golden tolerance.
+    expected = np.asarray(rarm.Reference.from_frames(demo, rarm.Model.load(MODEL_PATH)).self_scores)
+    for isa in rarm.supported_isas():
+        result, out = run_with_kernel_set(isa, demo, tmp_path)
+        assert result.returncode == 0, result.stderr
+        assert result.stdout.strip() == isa
+        np.testing.assert_allclose(np.load(out), expected, atol=1e-4, rtol=1e-4, err_msg=isa)
+    result, _ = run_with_kernel_set("bogus", demo, tmp_path)
+    assert result.returncode != 0 and "RARM_ISA=bogus" in result.stderr
 
 
 def test_model_precision(model, demo):
