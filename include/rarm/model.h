@@ -25,7 +25,8 @@ enum class FileAccess {
   kRead,  ///< read into memory
 };
 
-/// Arithmetic of the linear layers (every projection and MLP; attention and norms stay f32).
+/// Arithmetic of the linear layers (every projection and MLP) and of the comparator's attention; the
+/// encoders' attention, softmax and norms stay f32.
 enum class Precision {
   kF32,   ///< f32 throughout: matches the PyTorch reference to the golden tolerance
   kBF16,  ///< bf16 inputs and weights, f32 accumulation (AVX512-BF16): faster, scores within ~1e-2
