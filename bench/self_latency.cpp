@@ -12,7 +12,6 @@
 #include "rarm/progress_gate.h"
 #include "rarm/session.h"
 #include "rarm/version.h"
-#include "session/reference_impl.h"
 #include "shapes.h"
 
 namespace rarm::bench {
@@ -90,13 +89,17 @@ nlohmann::json measure_rarm(const std::string& path, const LatencyPlan& plan) {
     std::vector<float> labels(M), thresholds(M, 0.0f);
     for (int j = 0; j < M; ++j) labels[j] = M > 1 ? static_cast<float>(j) / (M - 1) : 0.0f;
     ProgressGate gate(labels, thresholds, RewardMode::kBinary);
+    // The calls and reused buffers of RewardSession::push, so nothing is allocated inside the timing.
+    Mat pooled, clip_tokens;
+    QueryClip query;
     std::vector<float> row;
+    std::vector<const Mat*> clip;
+    for (const Mat& e : earlier) clip.push_back(&e);
+    clip.push_back(&pooled);
     out["step_ms"][std::to_string(M)] = median_ms(plan.runs, [&] {
-      const std::vector<Mat> pooled = m.encode_preprocessed({batch[0]}, pool);
-      std::vector<const Mat*> clip;
-      for (const Mat& e : earlier) clip.push_back(&e);
-      clip.push_back(&pooled.front());
-      const QueryClip query = detail::encode_query_clip(m, clip, pool);
+      m.encoder.encode_pooled(&batch[0], 1, &pooled, pool);
+      m.clip_encoder.encode(clip, pool, clip_tokens);
+      m.comparator.query(clip_tokens, pool, query);
       m.comparator.score_all(query, refs, pool, row);
       Step step;
       gate.score(row.data(), step);

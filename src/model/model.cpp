@@ -6,8 +6,8 @@
 
 #include "kernels/kernel_set.h"
 #include "model/model_impl.h"
-#include "rarm/cpu.h"
 #include "model/preprocess.h"
+#include "rarm/cpu.h"
 #include "util/check.h"
 
 namespace rarm {

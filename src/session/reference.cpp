@@ -13,12 +13,6 @@
 namespace rarm {
 namespace detail {
 
-std::vector<int64_t> clip_frame_indices(int64_t last, int clip_length, int stride) {
-  std::vector<int64_t> out(clip_length);
-  for (int t = 0; t < clip_length; ++t) out[t] = last - static_cast<int64_t>(clip_length - 1 - t) * stride;
-  return out;
-}
-
 QueryClip encode_query_clip(const ModelImpl& model, const std::vector<const Mat*>& pooled_frames,
                             ThreadPool& pool) {
   return model.comparator.query(model.clip_encoder.encode(pooled_frames, pool), pool);
@@ -87,8 +81,8 @@ std::shared_ptr<const Reference> Reference::from_frames(std::shared_ptr<const Mo
   std::vector<QueryClip> queries;
   for (int64_t j = 0; j < clips; ++j) {
     std::vector<const Mat*> clip;
-    for (int64_t f : detail::clip_frame_indices(j * options.window_step + span, c.clip_length, stride)) {
-      clip.push_back(&pooled[f]);
+    for (int t = 0; t < c.clip_length; ++t) {
+      clip.push_back(&pooled[detail::clip_frame(j * options.window_step + span, t, c.clip_length, stride)]);
     }
     const Mat x = m.clip_encoder.encode(clip, pool);
     queries.push_back(m.comparator.query(x, pool));

@@ -25,8 +25,10 @@ struct ReferenceImpl {
   int clip_count() const { return static_cast<int>(clips.size()); }
 };
 
-/// The frames of a clip ending at frame `last` with `stride`, oldest first.
-std::vector<int64_t> clip_frame_indices(int64_t last, int clip_length, int stride);
+/// Frame t (0 = oldest) of the clip of `clip_length` frames ending at frame `last` with `stride`.
+inline int64_t clip_frame(int64_t last, int t, int clip_length, int stride) {
+  return last - static_cast<int64_t>(clip_length - 1 - t) * stride;
+}
 
 /// Clip representation → Q(X) for scoring against a reference.
 QueryClip encode_query_clip(const ModelImpl& model, const std::vector<const Mat*>& pooled_frames,

@@ -73,8 +73,8 @@ struct RewardSession::State {
     step.frame_index = t;
     if (is_scored(t)) {
       clip.clear();
-      for (int k = config().clip_length - 1; k >= 0; --k) {
-        const int64_t f = t - static_cast<int64_t>(k) * ref().frame_stride;
+      for (int k = 0; k < config().clip_length; ++k) {
+        const int64_t f = detail::clip_frame(t, k, config().clip_length, ref().frame_stride);
         clip.push_back(f == t ? pooled : find(f));
       }
       const detail::ModelImpl& model = ref().model_impl();
