@@ -61,7 +61,7 @@ void gemm_bf16(benchmark::State& state, const KernelSet* k, GemmShape s) {
   set_flops(state, 2.0 * s.m * s.n * s.k);
 }
 
-enum class KeyLayout { kAsIs, kPacked, kBf16 };
+enum class KeyLayout { kAsIs, kPacked };
 
 void attention(benchmark::State& state, const KernelSet* k, int64_t n_q, int64_t n_k, int64_t head_dim,
                KeyLayout layout) {
@@ -83,19 +83,55 @@ void attention(benchmark::State& state, const KernelSet* k, int64_t n_q, int64_t
   args.scale = 0.125f;
   std::vector<float> packed(static_cast<size_t>(packed_size(n_k, head_dim)));
   pack_weights(n_k, head_dim, keys.data(), head_dim, packed.data());
-  std::vector<uint16_t> k16(static_cast<size_t>(packed_size_bf16(n_k, head_dim))),
-      v16(static_cast<size_t>(packed_size_bf16(head_dim, n_k)));
-  pack_weights_bf16(n_k, head_dim, keys.data(), head_dim, k16.data());
-  pack_transposed_bf16(head_dim, n_k, values.data(), head_dim, v16.data());
   for (auto _ : state) {
-    switch (layout) {
-      case KeyLayout::kAsIs: k->attention(args); break;
-      case KeyLayout::kPacked: k->attention_packed_keys(args, packed.data()); break;
-      case KeyLayout::kBf16: k->attention_bf16(args, k16.data(), v16.data()); break;
+    if (layout == KeyLayout::kPacked) {
+      k->attention_packed_keys(args, packed.data());
+    } else {
+      k->attention(args);
     }
     benchmark::DoNotOptimize(out.data());
   }
   set_flops(state, 4.0 * n_q * n_k * head_dim);
+}
+
+// One comparator pair: every head's attention and the output projection folded into the values, in f32 or bf16.
+void folded_attention(benchmark::State& state, const KernelSet* k, int64_t tokens, int64_t heads, int64_t head_dim,
+                      bool bf16) {
+  const int64_t dim = heads * head_dim, width = heads * tokens;
+  const auto q = random_values(tokens * dim, 4), keys = random_values(tokens * dim, 5),
+             folded = random_values(dim * width, 6), bias = random_values(dim, 7);
+  std::vector<float> out(tokens * dim);
+  FoldedAttentionArgs args;
+  args.n_q = args.n_k = tokens;
+  args.head_dim = head_dim;
+  args.heads = heads;
+  args.out_dim = dim;
+  args.q = q.data();
+  args.ldq = dim;
+  args.bias = bias.data();
+  args.out = out.data();
+  args.ldo = dim;
+  args.scale = 0.125f;
+  std::vector<float> k32(static_cast<size_t>(heads * packed_size(tokens, head_dim))),
+      f32(static_cast<size_t>(packed_size(dim, width)));
+  std::vector<uint16_t> k16(static_cast<size_t>(heads * packed_size_bf16(tokens, head_dim))),
+      f16(static_cast<size_t>(packed_size_bf16(dim, width)));
+  for (int64_t h = 0; h < heads; ++h) {
+    pack_weights(tokens, head_dim, keys.data() + h * head_dim, dim, k32.data() + h * packed_size(tokens, head_dim));
+    pack_weights_bf16(tokens, head_dim, keys.data() + h * head_dim, dim,
+                      k16.data() + h * packed_size_bf16(tokens, head_dim));
+  }
+  pack_weights(dim, width, folded.data(), width, f32.data());
+  pack_weights_bf16(dim, width, folded.data(), width, f16.data());
+  for (auto _ : state) {
+    if (bf16) {
+      k->folded_attention_bf16(args, k16.data(), f16.data());
+    } else {
+      k->folded_attention(args, k32.data(), f32.data());
+    }
+    benchmark::DoNotOptimize(out.data());
+  }
+  set_flops(state, 2.0 * tokens * width * (head_dim + dim));
 }
 
 void layer_norm(benchmark::State& state, const KernelSet* k, int64_t rows, int64_t cols) {
@@ -134,8 +170,7 @@ void register_all() {
       }
     }
     // rarm-tiny's encoder (69 tokens, head 64), ViT-S/16 (201), ViT-B/16@384 (581), one comparator pair (80),
-    // with keys as they are (online softmax over key tiles), packed (both products on the GEMM kernel) and in
-    // bf16 (keys and values packed for the bf16 GEMM).
+    // with keys as they are (online softmax over key tiles) and packed (both products on the GEMM kernel).
     const struct {
       const char* name;
       int64_t tokens;
@@ -146,10 +181,13 @@ void register_all() {
                                    64, KeyLayout::kAsIs);
       benchmark::RegisterBenchmark(("attention_packed_keys/" + set + "/" + a.name).c_str(), attention, k, a.tokens,
                                    a.tokens, 64, KeyLayout::kPacked);
-      if (k->attention_bf16) {
-        benchmark::RegisterBenchmark(("attention_bf16/" + set + "/" + a.name).c_str(), attention, k, a.tokens,
-                                     a.tokens, 64, KeyLayout::kBf16);
-      }
+    }
+    // rarm-tiny's comparator pair: 80 tokens, 2 heads of 64, its output projection folded in.
+    benchmark::RegisterBenchmark(("folded_attention/" + set + "/tiny_pair").c_str(), folded_attention, k, 80, 2, 64,
+                                 false);
+    if (k->folded_attention_bf16) {
+      benchmark::RegisterBenchmark(("folded_attention_bf16/" + set + "/tiny_pair").c_str(), folded_attention, k, 80,
+                                   2, 64, true);
     }
     benchmark::RegisterBenchmark(("layer_norm/" + set + "/69x192").c_str(), layer_norm, k, 69, 192);
     benchmark::RegisterBenchmark(("gelu/" + set + "/69x768").c_str(), gelu, k, 69 * 768);

@@ -96,6 +96,11 @@ TEST(ModelConfig, RejectsInconsistentSizes) {
   j["comparator_heads"] = 3;  // 128 / 3
   expect_rejected(j, "'comparator_heads'");
   j = valid_json();
+  j["pool_grid"] = 8;
+  j["clip_length"] = 64;
+  j["comparator_heads"] = 8;  // 8 heads × 64·8² tokens: wider than the comparator kernel's tile
+  expect_rejected(j, "at most 16384");
+  j = valid_json();
   j["pool_grid"] = 9;  // grid is 128 / 16 = 8
   expect_rejected(j, "at most the patch grid 8");
   j = valid_json();

@@ -161,7 +161,7 @@ TEST_P(GoldenTest, Comparator) {
   }
   const int pi = golden_->scenario()["pair"][0], pj = golden_->scenario()["pair"][1];
   PairTrace trace;
-  const float g = comparator.score(queries[pi], refs[pj], pool_, &trace);
+  const float g = comparator.score(queries[pi], refs[pj], &trace);
   EXPECT_TRUE(matches_golden(trace.z, golden_->tensor("comparator.z"), "comparator.z"));
   EXPECT_TRUE(matches_golden(trace.u_mean, golden_->tensor("comparator.u_mean"), "comparator.u_mean"));
   EXPECT_TRUE(matches_golden(Mat::Constant(1, 1, g), scores.block(pi, pj, 1, 1), "score of the pair"));

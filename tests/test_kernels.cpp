@@ -306,33 +306,128 @@ TEST_P(Kernels, AttentionWithPackedKeysMatchesNaiveSoftmax) {
   }
 }
 
-TEST_P(Kernels, Bf16AttentionIsNearTheF32Result) {
-  if (!k().attention_bf16) GTEST_SKIP() << k().name << " has no bf16 attention";
-  for (int64_t d : {16, 24, 64}) {
-    for (int64_t n_k : {int64_t{1}, int64_t{7}, int64_t{80}, int64_t{581}}) {
-      for (int64_t n_q : {1, 16, 37}) {
-        const Strided q(n_q, d, 28), keys(n_k, d, 29), values(n_k, d, 30);
-        Strided out(n_q, d, 31);
-        std::vector<uint16_t> k16(static_cast<size_t>(packed_size_bf16(n_k, d))),
-            v16(static_cast<size_t>(packed_size_bf16(d, n_k)));
-        pack_weights_bf16(n_k, d, keys.data(), keys.ld, k16.data());
-        pack_transposed_bf16(d, n_k, values.data(), values.ld, v16.data());
-        k().attention_bf16(attention_args(q, keys, values, out, 0.3f), k16.data(), v16.data());
-        // Unit-variance inputs: bf16's 2^-8 relative rounding of q, k, the probabilities and v moves outputs
-        // (weighted means of v, |v| ≲ 4) by well under 0.05.
-        expect_attention(q, keys, values, out, 0.3f, k().name, 0.05);
+// Multi-head attention and its output projection, as the comparator defines them, in double precision.
+struct FoldedCase {
+  int64_t n_q, n_k, head_dim, heads, out_dim;
+};
+
+class FoldedAttentionCheck {
+ public:
+  explicit FoldedAttentionCheck(const FoldedCase& c)
+      : c_(c),
+        q_(c.n_q, c.heads * c.head_dim, 40),
+        keys_(c.n_k, c.heads * c.head_dim, 41),
+        values_(c.n_k, c.heads * c.head_dim, 42),
+        projection_(c.out_dim, c.heads * c.head_dim, 43),
+        bias_(random_vector(c.out_dim, 44)),
+        folded_(static_cast<size_t>(c.out_dim * c.heads * c.n_k)) {
+    // Scaled like a trained projection (variance 1/fan-in), so F and the outputs have unit scale.
+    for (float& w : projection_.buffer) w /= std::sqrt(static_cast<float>(c.heads * c.head_dim));
+    // F = [v_0·W_0ᵀ | v_1·W_1ᵀ | …], [out_dim, heads·n_k], as the comparator folds it.
+    const int64_t width = c.heads * c.n_k;
+    for (int64_t o = 0; o < c.out_dim; ++o) {
+      for (int64_t h = 0; h < c.heads; ++h) {
+        for (int64_t t = 0; t < c.n_k; ++t) {
+          double sum = 0;
+          for (int64_t d = 0; d < c.head_dim; ++d) {
+            sum += double{projection_.at(o, h * c.head_dim + d)} * values_.at(t, h * c.head_dim + d);
+          }
+          folded_[static_cast<size_t>(o * width + h * c.n_k + t)] = static_cast<float>(sum);
+        }
       }
     }
   }
+
+  FoldedAttentionArgs args(Strided& out) const {
+    FoldedAttentionArgs a;
+    a.n_q = c_.n_q;
+    a.n_k = c_.n_k;
+    a.head_dim = c_.head_dim;
+    a.heads = c_.heads;
+    a.out_dim = c_.out_dim;
+    a.q = q_.data();
+    a.ldq = q_.ld;
+    a.bias = bias_.data();
+    a.out = out.data();
+    a.ldo = out.ld;
+    a.scale = kScale;
+    return a;
+  }
+  // Each head's keys and F, packed by pack_fn (pack_weights or pack_weights_bf16) into size(n, k) elements each.
+  template <typename Pack, typename Size, typename T>
+  void pack(Pack pack_fn, Size size, std::vector<T>& keys, std::vector<T>& folded) const {
+    const int64_t per_head = size(c_.n_k, c_.head_dim), width = c_.heads * c_.n_k;
+    keys.resize(static_cast<size_t>(per_head * c_.heads));
+    for (int64_t h = 0; h < c_.heads; ++h) {
+      pack_fn(c_.n_k, c_.head_dim, keys_.data() + h * c_.head_dim, keys_.ld, keys.data() + h * per_head);
+    }
+    folded.resize(static_cast<size_t>(size(c_.out_dim, width)));
+    pack_fn(c_.out_dim, width, folded_.data(), width, folded.data());
+  }
+
+  // The naive product: softmax per head, then the projection of the concatenated heads (unfolded).
+  void expect_matches(const Strided& out, double tolerance, const std::string& set) const {
+    for (int64_t r = 0; r < c_.n_q; ++r) {
+      std::vector<double> attended(static_cast<size_t>(c_.heads * c_.head_dim), 0.0);
+      for (int64_t h = 0; h < c_.heads; ++h) {
+        std::vector<double> logits(static_cast<size_t>(c_.n_k));
+        double top = -1e300, total = 0;
+        for (int64_t j = 0; j < c_.n_k; ++j) {
+          double dot = 0;
+          for (int64_t d = 0; d < c_.head_dim; ++d) dot += double{q_.at(r, h * c_.head_dim + d)} * keys_.at(j, h * c_.head_dim + d);
+          top = std::max(top, logits[j] = dot * kScale);
+        }
+        for (double& l : logits) total += (l = std::exp(l - top));
+        for (int64_t d = 0; d < c_.head_dim; ++d) {
+          for (int64_t j = 0; j < c_.n_k; ++j) attended[h * c_.head_dim + d] += logits[j] / total * values_.at(j, h * c_.head_dim + d);
+        }
+      }
+      for (int64_t o = 0; o < c_.out_dim; ++o) {
+        double want = bias_[o];
+        for (int64_t i = 0; i < c_.heads * c_.head_dim; ++i) want += attended[i] * projection_.at(o, i);
+        ASSERT_NEAR(out.at(r, o), want, tolerance * (1 + std::abs(want)))
+            << set << " n_q " << c_.n_q << " n_k " << c_.n_k << " head_dim " << c_.head_dim << " heads " << c_.heads
+            << " out_dim " << c_.out_dim << " row " << r << " column " << o;
+      }
+    }
+  }
+
+ private:
+  static constexpr float kScale = 0.3f;
+  FoldedCase c_;
+  Strided q_, keys_, values_, projection_;
+  std::vector<float> bias_, folded_;
+};
+
+// Query rows across the 16-row tile, keys across panels, head sizes that are and are not panel multiples.
+const FoldedCase kFoldedCases[] = {{1, 1, 16, 1, 16},  {16, 7, 24, 2, 17},   {37, 80, 64, 2, 128},
+                                   {80, 80, 64, 2, 128}, {5, 300, 32, 3, 96}, {17, 33, 8, 4, 40}};
+
+TEST_P(Kernels, FoldedAttentionMatchesNaiveAttentionAndProjection) {
+  for (const FoldedCase& c : kFoldedCases) {
+    const FoldedAttentionCheck check(c);
+    std::vector<float> keys, folded;
+    check.pack(pack_weights, packed_size, keys, folded);
+    Strided out(c.n_q, c.out_dim, 45);
+    k().folded_attention(check.args(out), keys.data(), folded.data());
+    // Sums over heads·n_k probabilities times unit-variance values: f32 rounding stays near 1e-5.
+    check.expect_matches(out, 1e-4, k().name);
+  }
 }
 
-TEST(Packing, TransposedBf16PacksTheTranspose) {
-  const float w[3 * 2] = {1, 2, 3, 4, 5, 6};  // [k = 3, n = 2]: row = input
-  std::vector<uint16_t> packed(static_cast<size_t>(packed_size_bf16(2, 3))), expected(packed.size());
-  const float transposed[2 * 3] = {1, 3, 5, 2, 4, 6};
-  pack_transposed_bf16(2, 3, w, 2, packed.data());
-  pack_weights_bf16(2, 3, transposed, 3, expected.data());
-  EXPECT_EQ(packed, expected);
+TEST_P(Kernels, Bf16FoldedAttentionIsNearTheExactResult) {
+  if (!k().folded_attention_bf16) GTEST_SKIP() << k().name << " has no bf16 attention";
+  for (const FoldedCase& c : kFoldedCases) {
+    const FoldedAttentionCheck check(c);
+    std::vector<uint16_t> keys, folded;
+    check.pack(pack_weights_bf16, packed_size_bf16, keys, folded);
+    Strided out(c.n_q, c.out_dim, 46);
+    k().folded_attention_bf16(check.args(out), keys.data(), folded.data());
+    // bf16's 2^-8 relative rounding of q and k moves the logits (sums of head_dim unit products, times 0.3) by
+    // up to ~0.02, and the rounding of the probabilities and F adds as much again; on unit-scale outputs
+    // 3 % of 1 + |out| bounds that with room.
+    check.expect_matches(out, 0.03, k().name);
+  }
 }
 
 TEST_P(Kernels, PeakMeasurementIsPositive) { EXPECT_GT(k().measure_peak_gflops(0.01), 0.1); }

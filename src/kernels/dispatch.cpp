@@ -59,10 +59,7 @@ void pack_weights(int64_t n, int64_t k, const float* w, int64_t ldw, float* pack
   }
 }
 
-namespace {
-
-// Packs the [n, k] matrix whose element (o, i) is w[o·row_step + i·col_step].
-void pack_bf16(int64_t n, int64_t k, const float* w, int64_t row_step, int64_t col_step, uint16_t* packed) {
+void pack_weights_bf16(int64_t n, int64_t k, const float* w, int64_t ldw, uint16_t* packed) {
   const int64_t pairs = (k + 1) / 2;
   for (int64_t p = 0; p * kPanelWidth < n; ++p) {
     for (int64_t q = 0; q < pairs; ++q) {
@@ -70,21 +67,11 @@ void pack_bf16(int64_t n, int64_t k, const float* w, int64_t row_step, int64_t c
         const int64_t row = p * kPanelWidth + l;
         for (int64_t e = 0; e < 2; ++e) {
           const int64_t col = 2 * q + e;
-          *packed++ = row < n && col < k ? to_bf16(w[row * row_step + col * col_step]) : 0;
+          *packed++ = row < n && col < k ? to_bf16(w[row * ldw + col]) : 0;
         }
       }
     }
   }
-}
-
-}  // namespace
-
-void pack_weights_bf16(int64_t n, int64_t k, const float* w, int64_t ldw, uint16_t* packed) {
-  pack_bf16(n, k, w, ldw, 1, packed);
-}
-
-void pack_transposed_bf16(int64_t n, int64_t k, const float* w, int64_t ldw, uint16_t* packed) {
-  pack_bf16(n, k, w, 1, ldw, packed);
 }
 
 const KernelSet& active() {

@@ -396,18 +396,37 @@ double measure_peak_gflops(double seconds) {
 }
 
 
-// Rows of one attention score tile: softmax(scale · row) in place, each row normalised to sum 1.
-void softmax_rows(float* scores, int64_t rows, int64_t cols, float scale) {
+// Rows of one attention score tile: softmax(scale · row) in place, each row normalised to sum 1. Written on
+// Eigen's packet functions rather than its array expressions, which peel scalar elements up to the next
+// aligned address: the order of every sum then depends on the row's length alone, and no element takes the
+// scalar exp unless it lies past the last whole vector.
+void softmax_rows(float* scores, int64_t rows, int64_t cols, int64_t ld, float scale) {
+  namespace packet = Eigen::internal;
+  const int64_t whole = cols / kLanes * kLanes;
   for (int64_t r = 0; r < rows; ++r) {
-    Row row(scores + r * cols, cols);
-    row *= scale;
-    row = (row - row.maxCoeff()).exp();
-    row *= 1.0f / ordered_sum(row.data(), cols, [](const auto& v) { return v; });
+    float* row = scores + r * ld;
+    Vec top_lanes = splat(-std::numeric_limits<float>::infinity());
+    for (int64_t i = 0; i < whole; i += kLanes) top_lanes = packet::pmax(top_lanes, load(row + i));
+    float top = packet::predux_max(top_lanes);
+    for (int64_t i = whole; i < cols; ++i) top = std::max(top, row[i]);
+    // exp(scale·x − scale·max): the largest term is exp(0) = 1, so nothing overflows.
+    const Vec factor = splat(scale), shift = splat(-scale * top);
+    Vec sum_lanes = splat(0.0f);
+    for (int64_t i = 0; i < whole; i += kLanes) {
+      const Vec e = packet::pexp(madd(load(row + i), factor, shift));
+      store(row + i, e);
+      sum_lanes = add(sum_lanes, e);
+    }
+    float sum = packet::predux(sum_lanes);
+    for (int64_t i = whole; i < cols; ++i) sum += (row[i] = std::exp(row[i] * scale - scale * top));
+    const Vec inverse = splat(1.0f / sum);
+    for (int64_t i = 0; i < whole; i += kLanes) store(row + i, packet::pmul(load(row + i), inverse));
+    for (int64_t i = whole; i < cols; ++i) row[i] *= 1.0f / sum;
   }
 }
 
-// Attention whose keys were packed by pack_weights (as an [n_k, head_dim] weight): the comparator packs
-// every reference clip's keys once, attention() a layer's keys per call. Both products run on the GEMM
+// Attention whose keys were packed by pack_weights (as an [n_k, head_dim] weight), as the encoder's
+// attention() packs a layer's keys once per call for all its query tiles. Both products run on the GEMM
 // micro-kernel; with all keys in one tile the softmax needs no rescaling. Needs n_k ≤ kMaxPackedKeys and
 // head_dim % 16 == 0 (v is read 16 columns at a time).
 void attention_packed_keys(const AttentionArgs& p, const float* k_packed) {
@@ -418,31 +437,48 @@ void attention_packed_keys(const AttentionArgs& p, const float* k_packed) {
     const int64_t nq = std::min(kRowsPerTile, p.n_q - q0);
     gemm_panels(nq, p.n_k, p.head_dim, p.q + q0 * p.ldq, p.ldq, k_packed, PanelLayout{kPanelWidth * p.head_dim, kPanelWidth},
                 nullptr, score_buf, p.n_k);
-    softmax_rows(score_buf, nq, p.n_k, p.scale);
+    softmax_rows(score_buf, nq, p.n_k, p.n_k, p.scale);
     gemm_panels(nq, p.head_dim, p.n_k, score_buf, p.n_k, p.v, PanelLayout{kPanelWidth, p.ldv}, nullptr,
                 p.out + q0 * p.ldo, p.ldo);
   }
 }
 
-#if defined(__AVX512BF16__)
-// attention_packed_keys with both products on the bf16 GEMM (queries and probabilities rounded on the fly).
-void attention_bf16(const AttentionArgs& p, const uint16_t* k_packed, const uint16_t* v_packed) {
-  constexpr int64_t kRowsPerTile = 16;
-  alignas(64) float score_buf[kRowsPerTile * kMaxPackedKeys];
-  for (int64_t q0 = 0; q0 < p.n_q; q0 += kRowsPerTile) {
-    const int64_t nq = std::min(kRowsPerTile, p.n_q - q0);
-    gemm_packed_bf16(nq, p.n_k, p.head_dim, p.q + q0 * p.ldq, p.ldq, k_packed, nullptr, score_buf, p.n_k);
-    softmax_rows(score_buf, nq, p.n_k, p.scale);
-    gemm_packed_bf16(nq, p.head_dim, p.n_k, score_buf, p.n_k, v_packed, nullptr, p.out + q0 * p.ldo, p.ldo);
+// Both folded attentions (kernel_set.h): `product` is the GEMM on the packed operands, f32 or bf16.
+template <typename Packed, typename Product>
+void folded_attention_with(const FoldedAttentionArgs& p, const Packed* k_packed, int64_t key_panel_size,
+                           const Packed* f_packed, Product product) {
+  // Query rows per tile: enough for the micro-kernel's 12-row tiles (16 and 32 measured slower on the
+  // comparator's 80 rows), as many as the 64 KiB probability tile holds for wider rows.
+  const int64_t width = p.heads * p.n_k;
+  const int64_t rows_per_tile = std::clamp<int64_t>(kMaxFoldedWidth / width, 1, 48);
+  alignas(64) float prob[kMaxFoldedWidth];
+  for (int64_t q0 = 0; q0 < p.n_q; q0 += rows_per_tile) {
+    const int64_t nq = std::min(rows_per_tile, p.n_q - q0);
+    for (int64_t h = 0; h < p.heads; ++h) {
+      product(nq, p.n_k, p.head_dim, p.q + q0 * p.ldq + h * p.head_dim, p.ldq, k_packed + h * key_panel_size, nullptr,
+              prob + h * p.n_k, width);
+      softmax_rows(prob + h * p.n_k, nq, p.n_k, width, p.scale);
+    }
+    product(nq, p.out_dim, width, prob, width, f_packed, p.bias, p.out + q0 * p.ldo, p.ldo);
   }
 }
+
+void folded_attention(const FoldedAttentionArgs& p, const float* k_packed, const float* f_packed) {
+  folded_attention_with(p, k_packed, packed_size(p.n_k, p.head_dim), f_packed, gemm_packed);
+}
+
+#if defined(__AVX512BF16__)
+void folded_attention_bf16(const FoldedAttentionArgs& p, const uint16_t* k_packed, const uint16_t* f_packed) {
+  folded_attention_with(p, k_packed, packed_size_bf16(p.n_k, p.head_dim), f_packed, gemm_packed_bf16);
+}
 #else
-constexpr auto attention_bf16 = nullptr;
+constexpr auto folded_attention_bf16 = nullptr;
 #endif
 }  // namespace
 
 extern const KernelSet kKernels;
 const KernelSet kKernels = {RARM_STRINGIFY(RARM_ISA_NS), gemm_packed, gemm_packed_bf16, layer_norm, gelu, add_scaled,
-                            rope, attention, attention_packed_keys, attention_bf16, measure_peak_gflops};
+                            rope, attention, attention_packed_keys, folded_attention, folded_attention_bf16,
+                            measure_peak_gflops};
 
 }  // namespace rarm::kernels::RARM_ISA_NS

@@ -26,6 +26,21 @@ struct AttentionArgs {
   float scale = 1.0f;
 };
 
+/// Multi-head attention with its output projection folded into the values (the comparator's form):
+/// out = bias + Σ_h softmax(q_h·k_hᵀ·scale)·(v_h·W_hᵀ), where q_h are columns [h·head_dim, (h+1)·head_dim) of
+/// q [n_q, heads·head_dim] and W_h the same columns of the projection W [out_dim, heads·head_dim]. The folded
+/// values F = [v_0·W_0ᵀ | … ] side by side form one [out_dim, heads·n_k] weight, so the sum over heads and keys
+/// is a single GEMM over every head's probabilities laid side by side.
+struct FoldedAttentionArgs {
+  int64_t n_q = 0, n_k = 0, head_dim = 0, heads = 0, out_dim = 0;
+  const float* q = nullptr;
+  int64_t ldq = 0;
+  const float* bias = nullptr;  ///< [out_dim] or null
+  float* out = nullptr;
+  int64_t ldo = 0;
+  float scale = 1.0f;
+};
+
 /// Output columns per panel of a packed weight (pack_weights): the same for every kernel set.
 constexpr int64_t kPanelWidth = 16;
 
@@ -50,13 +65,14 @@ inline int64_t packed_size_bf16(int64_t n, int64_t k) {
 /// pack_weights in bfloat16 for AVX512-BF16's pairwise dot product: panel p, input pair q holds, for each of
 /// its 16 outputs o, bf16(w[o, 2q]) then bf16(w[o, 2q + 1]) (zero past n and k).
 void pack_weights_bf16(int64_t n, int64_t k, const float* w, int64_t ldw, uint16_t* packed);
-/// pack_weights_bf16 of the transpose: w is [k, n] (row = input), as attention's values are.
-void pack_transposed_bf16(int64_t n, int64_t k, const float* w, int64_t ldw, uint16_t* packed);
 
 /// Largest head dimension the fused attention accepts (its accumulator tile lives on the stack).
 constexpr int64_t kMaxHeadDim = 256;
 /// Most keys attention_packed_keys takes (its 16-row score tile, 64 KiB, lives on the stack).
 constexpr int64_t kMaxPackedKeys = 1024;
+
+/// Most heads·n_k folded_attention takes (one row of its probability tile, 64 KiB, lives on the stack).
+constexpr int64_t kMaxFoldedWidth = 16384;
 
 struct KernelSet {
   const char* name;  ///< "generic", "avx2", "avx512", "avx512bf16"
@@ -83,10 +99,13 @@ struct KernelSet {
   /// `attention` with the keys given packed by pack_weights as an [n_k, head_dim] weight (args.k unused).
   /// Needs n_k ≤ kMaxPackedKeys and head_dim a multiple of kPanelWidth.
   void (*attention_packed_keys)(const AttentionArgs& args, const float* k_packed);
-  /// `attention` in bf16 (f32 softmax and accumulation): keys packed by pack_weights_bf16 as an
-  /// [n_k, head_dim] weight, values by pack_transposed_bf16 as [head_dim, n_k] (args.k and args.v unused).
-  /// Needs n_k ≤ kMaxPackedKeys. Null in sets without AVX512-BF16.
-  void (*attention_bf16)(const AttentionArgs& args, const uint16_t* k_packed, const uint16_t* v_packed);
+  /// FoldedAttentionArgs' product: each head's keys packed by pack_weights as an [n_k, head_dim] weight, one
+  /// head after another (packed_size(n_k, head_dim) floats each), and the folded values F packed by
+  /// pack_weights as an [out_dim, heads·n_k] weight. Needs heads·n_k ≤ kMaxFoldedWidth.
+  void (*folded_attention)(const FoldedAttentionArgs& args, const float* k_packed, const float* f_packed);
+  /// folded_attention on the bf16 GEMM (f32 softmax and accumulation): keys and F packed by pack_weights_bf16
+  /// the same way. Null in sets without AVX512-BF16.
+  void (*folded_attention_bf16)(const FoldedAttentionArgs& args, const uint16_t* k_packed, const uint16_t* f_packed);
   /// Peak f32 multiply-add rate of one core in GFLOP/s, measured by a register-only FMA loop.
   double (*measure_peak_gflops)(double seconds);
 };

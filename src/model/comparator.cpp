@@ -42,70 +42,83 @@ ReferenceClip Comparator::reference(const Mat& clip, ThreadPool& pool) const {
   linear(h, weights_.k, out.k, pool);
   linear(h, weights_.v, out.v, pool);
   apply_rope(out.k, config_.comparator_heads, rope_, 0);
-  const int64_t head_dim = config_.temporal_dim / config_.comparator_heads, keys = out.k.rows();
-  const int heads = config_.comparator_heads;
-  if (bf16() && keys <= kernels::kMaxPackedKeys) {
-    // A bf16 model attends in bf16 too: keys and values packed per head for the bf16 GEMM.
-    const int64_t k_size = kernels::packed_size_bf16(keys, head_dim), v_size = kernels::packed_size_bf16(head_dim, keys);
-    out.k_bf16.resize(static_cast<size_t>(k_size * heads));
-    out.v_bf16.resize(static_cast<size_t>(v_size * heads));
-    for (int head = 0; head < heads; ++head) {
-      kernels::pack_weights_bf16(keys, head_dim, out.k.data() + head * head_dim, out.k.cols(),
-                                 out.k_bf16.data() + head * k_size);
-      kernels::pack_transposed_bf16(head_dim, keys, out.v.data() + head * head_dim, out.v.cols(),
-                                    out.v_bf16.data() + head * v_size);
+  const int64_t C = config_.temporal_dim, heads = config_.comparator_heads, head_dim = C / heads;
+  const int64_t keys = out.k.rows();
+  // The output projection is linear, so it folds into each reference clip's values once:
+  // softmax(q·kᵀ)·v·W_oᵀ = softmax(q·kᵀ)·(v·W_oᵀ), which leaves the pair one GEMM instead of two.
+  Mat folded(C, heads * keys);
+  for (int64_t head = 0; head < heads; ++head) {
+    folded.middleCols(head * keys, keys).noalias() =
+        weights_.o.weight.middleCols(head * head_dim, head_dim) * out.v.middleCols(head * head_dim, head_dim).transpose();
+  }
+  if (bf16()) {
+    const int64_t per_head = kernels::packed_size_bf16(keys, head_dim);
+    out.k_bf16.resize(static_cast<size_t>(per_head * heads));
+    for (int64_t head = 0; head < heads; ++head) {
+      kernels::pack_weights_bf16(keys, head_dim, out.k.data() + head * head_dim, C, out.k_bf16.data() + head * per_head);
     }
-  } else if (head_dim % kernels::kPanelWidth == 0 && keys <= kernels::kMaxPackedKeys) {
+    out.folded_bf16.resize(static_cast<size_t>(kernels::packed_size_bf16(C, heads * keys)));
+    kernels::pack_weights_bf16(C, heads * keys, folded.data(), folded.cols(), out.folded_bf16.data());
+  } else {
     const int64_t per_head = kernels::packed_size(keys, head_dim);
     out.k_packed.resize(static_cast<size_t>(per_head * heads));
-    for (int head = 0; head < heads; ++head) {
-      kernels::pack_weights(keys, head_dim, out.k.data() + head * head_dim, out.k.cols(),
-                            out.k_packed.data() + head * per_head);
+    for (int64_t head = 0; head < heads; ++head) {
+      kernels::pack_weights(keys, head_dim, out.k.data() + head * head_dim, C, out.k_packed.data() + head * per_head);
     }
+    out.folded_packed.resize(static_cast<size_t>(kernels::packed_size(C, heads * keys)));
+    kernels::pack_weights(C, heads * keys, folded.data(), folded.cols(), out.folded_packed.data());
   }
   return out;
 }
 
-void Comparator::attend(const QueryClip& query, const ReferenceClip& ref, int head, float* out_rows) const {
-  const int64_t C = config_.temporal_dim, head_dim = C / config_.comparator_heads, c0 = head * head_dim;
-  kernels::AttentionArgs args;
+void Comparator::attend(const QueryClip& query, const ReferenceClip& ref, float* z_rows) const {
+  const int64_t C = config_.temporal_dim;
+  kernels::FoldedAttentionArgs args;
   args.n_q = query.q.rows();
   args.n_k = ref.k.rows();
-  args.head_dim = head_dim;
-  args.q = query.q.data() + c0;
+  args.heads = config_.comparator_heads;
+  args.head_dim = C / args.heads;
+  args.out_dim = C;
+  args.q = query.q.data();
   args.ldq = C;
-  args.k = ref.k.data() + c0;
-  args.ldk = C;
-  args.v = ref.v.data() + c0;
-  args.ldv = C;
-  args.out = out_rows + c0;
+  args.bias = weights_.o.bias.size() ? weights_.o.bias.data() : nullptr;
+  args.out = z_rows;
   args.ldo = C;
-  args.scale = 1.0f / std::sqrt(static_cast<float>(head_dim));
+  args.scale = 1.0f / std::sqrt(static_cast<float>(args.head_dim));
   const kernels::KernelSet& kernel = kernels::active();
   if (!ref.k_bf16.empty()) {
-    kernel.attention_bf16(args, ref.k_bf16.data() + head * kernels::packed_size_bf16(args.n_k, head_dim),
-                          ref.v_bf16.data() + head * kernels::packed_size_bf16(head_dim, args.n_k));
-  } else if (!ref.k_packed.empty()) {
-    kernel.attention_packed_keys(args, ref.k_packed.data() + head * kernels::packed_size(args.n_k, head_dim));
+    kernel.folded_attention_bf16(args, ref.k_bf16.data(), ref.folded_bf16.data());
   } else {
-    kernel.attention(args);
+    kernel.folded_attention(args, ref.k_packed.data(), ref.folded_packed.data());
+  }
+  kernel.add_scaled(args.n_q, C, z_rows, C, query.x.data(), query.x.cols(), nullptr);
+}
+
+void Comparator::score_block(const QueryClip& query, const ReferenceClip* const* refs, int64_t pairs, float* scores,
+                             PairTrace* trace) const {
+  const int64_t n = query.q.rows(), C = config_.temporal_dim, c = config_.comparator_proj_dim;
+  thread_local Mat z, h, u;  // the running thread's own, sized once
+  z.resize(kPairBlock * n, C);
+  h.resize(kPairBlock * n, C);
+  u.resize(kPairBlock * n, c);
+  for (int64_t j = 0; j < pairs; ++j) {
+    attend(query, *refs[j], z.row(j * n).data());
+    layer_norm_rows(z, j * n, n, weights_.norm_z, h);
+  }
+  linear_rows(h.data(), C, pairs * n, weights_.down, u.data(), c);
+  gelu_rows(u, 0, pairs * n);
+  for (int64_t j = 0; j < pairs; ++j) scores[j] = head(u, j * n, n);
+  if (trace) {
+    trace->z = z.topRows(n);
+    trace->u_mean = u.topRows(n).colwise().mean();
   }
 }
 
-float Comparator::score(const QueryClip& query, const ReferenceClip& ref, ThreadPool& pool,
-                        PairTrace* trace) const {
-  Mat a(query.q.rows(), config_.temporal_dim), z, h, u;
-  for (int head = 0; head < config_.comparator_heads; ++head) attend(query, ref, head, a.data());
-  linear(a, weights_.o, z, pool);
-  add_residual(z, query.x);
-  layer_norm(z, weights_.norm_z, h);
-  linear(h, weights_.down, u, pool);
-  gelu(u);
-  if (trace) {
-    trace->z = z;
-    trace->u_mean = u.colwise().mean();
-  }
-  return head(u, 0, u.rows());
+float Comparator::score(const QueryClip& query, const ReferenceClip& ref, PairTrace* trace) const {
+  const ReferenceClip* refs[] = {&ref};
+  float g = 0.0f;
+  score_block(query, refs, 1, &g, trace);
+  return g;
 }
 
 std::vector<float> Comparator::score_all(const QueryClip& query,
@@ -118,30 +131,14 @@ std::vector<float> Comparator::score_all(const QueryClip& query,
 
 void Comparator::score_all(const QueryClip& query, const std::vector<const ReferenceClip*>& refs,
                            ThreadPool& pool, std::vector<float>& scores) const {
-  const int64_t M = static_cast<int64_t>(refs.size()), n = query.q.rows(), C = config_.temporal_dim;
-  const int64_t c = config_.comparator_proj_dim, rows = kPairBlock * n;
+  const int64_t M = static_cast<int64_t>(refs.size());
   scores.resize(M);
   // Blocks of pairs run start to end in one task, so their intermediates (kPairBlock·n rows) stay in cache:
   // staged over all M pairs at once, the step moved ~60 MB through memory and ran at memory speed.
+  // Every pair is computed the same way whatever its block, so each score equals score() of its pair.
   pool.parallel_for((M + kPairBlock - 1) / kPairBlock, [&](int64_t block) {
-    const int64_t j0 = block * kPairBlock, pairs = std::min(kPairBlock, M - j0);
-    thread_local Mat a, z, h, u;  // the running thread's own, sized once
-    a.resize(rows, C);
-    z.resize(rows, C);
-    h.resize(rows, C);
-    u.resize(rows, c);
-    for (int64_t j = 0; j < pairs; ++j) {
-      for (int head = 0; head < config_.comparator_heads; ++head) attend(query, *refs[j0 + j], head, a.row(j * n).data());
-    }
-    // linear_rows computes each row as linear() would, so every score is bit-identical to score() of its pair.
-    linear_rows(a.data(), C, pairs * n, weights_.o, z.data(), C);
-    for (int64_t j = 0; j < pairs; ++j) {
-      add_residual_rows(z, j * n, query.x);
-      layer_norm_rows(z, j * n, n, weights_.norm_z, h);
-    }
-    linear_rows(h.data(), C, pairs * n, weights_.down, u.data(), c);
-    gelu_rows(u, 0, pairs * n);
-    for (int64_t j = 0; j < pairs; ++j) scores[j0 + j] = head(u, j * n, n);
+    const int64_t j0 = block * kPairBlock;
+    score_block(query, refs.data() + j0, std::min(kPairBlock, M - j0), scores.data() + j0, nullptr);
   });
 }
 

@@ -17,14 +17,14 @@ struct QueryClip {
   Mat q;
 };
 
-/// Cached projections of a reference clip: K with temporal RoPE, and V; packed per head for the attention
-/// kernels when the shapes allow it: K in f32 (kernels::attention_packed_keys), or K and V in bf16 for a
-/// bf16 model (kernels::attention_bf16).
+/// Cached projections of a reference clip: K with temporal RoPE and V (kept for tests and debugging), and
+/// what the pair kernel reads: each head's keys packed, and the values with the output projection folded in
+/// (kernels::FoldedAttentionArgs), in f32 or, for a bf16 model, in bf16.
 struct ReferenceClip {
   Mat k;
   Mat v;
-  std::vector<float> k_packed;
-  std::vector<uint16_t> k_bf16, v_bf16;
+  std::vector<float> k_packed, folded_packed;
+  std::vector<uint16_t> k_bf16, folded_bf16;
 };
 
 /// Intermediate values of one pair, for tests and debugging.
@@ -42,9 +42,8 @@ class Comparator {
   void query(const Mat& clip, ThreadPool& pool, QueryClip& out) const;
   ReferenceClip reference(const Mat& clip, ThreadPool& pool) const;
   /// g for one pair.
-  float score(const QueryClip& query, const ReferenceClip& ref, ThreadPool& pool,
-              PairTrace* trace = nullptr) const;
-  /// g(query, refs[j]) for every j in one batch: the pairs' tails run as GEMMs over all of them.
+  float score(const QueryClip& query, const ReferenceClip& ref, PairTrace* trace = nullptr) const;
+  /// g(query, refs[j]) for every j in one batch, blocks of pairs spread over the pool.
   std::vector<float> score_all(const QueryClip& query, const std::vector<const ReferenceClip*>& refs,
                                ThreadPool& pool) const;
   /// The same into `scores` (resized to refs.size()). Allocates nothing once `scores` and this thread's
@@ -61,8 +60,11 @@ class Comparator {
   bool bf16() const { return !weights_.q.packed_bf16.empty(); }
   // Pairs per task of score_all.
   static constexpr int64_t kPairBlock = 4;
-  // Attention of every query row to `ref` for one head, into that head's columns of out_rows [n, C].
-  void attend(const QueryClip& query, const ReferenceClip& ref, int head, float* out_rows) const;
+  // z = x + o_proj(attention of every query row to `ref`), into z_rows [n, C].
+  void attend(const QueryClip& query, const ReferenceClip& ref, float* z_rows) const;
+  // Scores of `pairs` consecutive references into scores[0, pairs), each pair start to end on this thread.
+  void score_block(const QueryClip& query, const ReferenceClip* const* refs, int64_t pairs, float* scores,
+                   PairTrace* trace) const;
   // The head on rows [first, first + rows) of GELU(down(LN(z))): the pair's score.
   float head(const Mat& u, int64_t first, int64_t rows) const;
 };

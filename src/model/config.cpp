@@ -6,6 +6,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "kernels/kernel_set.h"
 #include "rarm/config.h"
 #include "util/check.h"
 
@@ -143,6 +144,9 @@ void ModelConfig::validate() const {
        "temporal_heads", str_cat("must split temporal_dim ", temporal_dim, " into even heads"));
   need(temporal_dim % comparator_heads == 0 && (temporal_dim / comparator_heads) % 2 == 0,
        "comparator_heads", str_cat("must split temporal_dim ", temporal_dim, " into even heads"));
+  need(int64_t{comparator_heads} * clip_tokens() <= kernels::kMaxFoldedWidth, "comparator_heads",
+       str_cat("times the clip's tokens (clip_length · pool_grid²) must be at most ", kernels::kMaxFoldedWidth,
+               ", got ", comparator_heads, " × ", clip_tokens()));
   need(temporal_rope_base > 1, "temporal_rope_base", "must be > 1");
   need(gate_slack >= 0, "gate_slack", "must be >= 0");
 }

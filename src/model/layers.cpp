@@ -94,10 +94,6 @@ void add_residual(Mat& x, const Mat& y, const RowVec* scale) {
                                scale ? scale->data() : nullptr);
 }
 
-void add_residual_rows(Mat& x, int64_t first, const Mat& y) {
-  kernels::active().add_scaled(y.rows(), x.cols(), x.row(first).data(), x.cols(), y.data(), y.cols(), nullptr);
-}
-
 void apply_rope(Mat& x, int heads, const RopeTable& table, int first_row) {
   kernels::active().rope(table.cos.rows(), heads, static_cast<int>(x.cols()) / heads,
                          x.row(first_row).data(), x.cols(), table.cos.data(), table.sin.data(),

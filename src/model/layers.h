@@ -59,8 +59,6 @@ void gelu(Mat& x);
 void gelu_rows(Mat& x, int64_t first, int64_t count);
 /// x += y, or x += y ⊙ scale per column when `scale` is given (LayerScale).
 void add_residual(Mat& x, const Mat& y, const RowVec* scale = nullptr);
-/// Rows [first, first + y.rows()) of x += y.
-void add_residual_rows(Mat& x, int64_t first, const Mat& y);
 /// Applies rotate-half RoPE to every head of rows [first_row, first_row + table rows) of x, in place.
 void apply_rope(Mat& x, int heads, const RopeTable& table, int first_row);
 /// softmax(q_h·k_hᵀ/√d_h)·v_h for every head h; q [n, C], k and v [m, C] → out [n, C]. With

@@ -134,7 +134,7 @@ float Model::compare(const std::vector<float>& x_clip, const std::vector<float>&
   const QueryClip q = comparator.query(to_mat(x_clip, c.clip_tokens(), c.temporal_dim, "x clip"), pool);
   const ReferenceClip r =
       comparator.reference(to_mat(y_clip, c.clip_tokens(), c.temporal_dim, "y clip"), pool);
-  return comparator.score(q, r, pool);
+  return comparator.score(q, r);
 }
 
 }  // namespace rarm
