@@ -11,6 +11,7 @@ add_executable(rarm_cli
   cmd_info.cpp
   cmd_eval.cpp
   cmd_adapt.cpp
+  cmd_choose_slack.cpp
   self_replay.cpp
 )
 set_target_properties(rarm_cli PROPERTIES OUTPUT_NAME rarm)

@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <set>
 
 #include "benchmark_manifest.h"
@@ -41,16 +42,29 @@ std::vector<eval::Perturbation> parse_perturbations(const std::string& text) {
 
 std::string file_stem(const std::string& path) { return std::filesystem::path(path).stem().string(); }
 
+// The pixel baseline, with its own slack in spread units when one is given (else the scoring options').
+eval::Comparator pixel_baseline(const ModelConfig& like, std::optional<double> slack) {
+  eval::Comparator pixels = eval::pixel_comparator(like);
+  if (!slack) return pixels;
+  pixels.calibrate = [calibrate = pixels.calibrate, slack](const std::vector<Image>& reference,
+                                                          eval::ScoringOptions options) {
+    options.reference.slack = *slack;
+    options.reference.slack_unit = SlackUnit::kSpread;
+    return calibrate(reference, options);
+  };
+  return pixels;
+}
+
 // The model, then each of --baselines: "pixels" or a checkpoint, each named as the reports show it.
 std::vector<eval::Comparator> comparators(const std::shared_ptr<const Model>& model, const std::string& list,
-                                          Precision precision) {
+                                          Precision precision, std::optional<double> pixel_slack) {
   std::vector<eval::Comparator> out = {eval::model_comparator(file_stem(model->path()), model)};
   const std::vector<std::string> baselines = split_list(list);
   if (baselines.empty()) throw UsageError("--baselines needs pixels, checkpoint paths or none");
   if (baselines == std::vector<std::string>{"none"}) return out;
   for (const std::string& baseline : baselines) {
     if (baseline == "none") throw UsageError("--baselines none cannot be combined with other baselines");
-    out.push_back(baseline == "pixels" ? eval::pixel_comparator(model->config())
+    out.push_back(baseline == "pixels" ? pixel_baseline(model->config(), pixel_slack)
                                        : eval::model_comparator(file_stem(baseline), load_model(baseline, precision)));
   }
   std::set<std::string> names;
@@ -86,6 +100,9 @@ int run_eval(const std::vector<std::string>& argv) {
   parser.add_option("baselines", "LIST",
                     "comparators to evaluate beside --model, comma-separated: pixels (downsampled-pixel clips "
                     "through the same gate) or a checkpoint path; none for the model alone (default pixels)");
+  parser.add_option("pixel-slack", "K",
+                    "the pixel baseline's own slack in units of its score spread (rarm choose-slack --pixels); "
+                    "default: the slack the model gets");
   parser.add_option("modes", "LIST", "reward modes to compare, comma-separated (default binary)");
   parser.add_option("perturb", "LIST",
                     "also measure under perturbations: all, or a list of glare, colour-shift, occlusion, "
@@ -123,7 +140,10 @@ int run_eval(const std::vector<std::string>& argv) {
   options.scoring.score_every = args.get_int("score-every", 1, 1);
   options.scoring.n_threads = thread_count(args);
   const auto model = load_model(args.get("model"), precision(args));
-  const std::vector<eval::Comparator> compared = comparators(model, args.get("baselines", "pixels"), precision(args));
+  const std::optional<double> pixel_slack = args.get_double("pixel-slack");
+  if (pixel_slack && *pixel_slack < 0) throw UsageError("--pixel-slack must be >= 0");
+  const std::vector<eval::Comparator> compared =
+      comparators(model, args.get("baselines", "pixels"), precision(args), pixel_slack);
 
   ProgressBar bar("eval", "rollouts", !args.has("quiet"));
   options.progress = [&](int64_t done, int64_t total) { bar.update(done, total); };

@@ -14,5 +14,6 @@ int run_compare(const std::vector<std::string>& argv);
 int run_info(const std::vector<std::string>& argv);
 int run_eval(const std::vector<std::string>& argv);
 int run_adapt(const std::vector<std::string>& argv);
+int run_choose_slack(const std::vector<std::string>& argv);
 
 }  // namespace rarm::cli

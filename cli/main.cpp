@@ -26,6 +26,8 @@ const Command kCommands[] = {
     {"compare", "draw the rollout x reference score matrix with the matched path", rarm::cli::run_compare},
     {"eval", "measure reward quality on success and failure rollouts (VOC, AUC, probes)",
      rarm::cli::run_eval},
+    {"choose-slack", "choose the gate's default slack on held-out videos (model or pixel baseline)",
+     rarm::cli::run_choose_slack},
     {"adapt", "fine-tune a checkpoint on one reference demonstration (runs PyTorch's train.adapt)",
      rarm::cli::run_adapt},
     {"info", "show a model's config, parameter count and tensors", rarm::cli::run_info},
@@ -37,7 +39,7 @@ void print_usage(std::FILE* out) {
                "       rarm --help | --version\n\n"
                "Confidence-gated progress rewards from one reference demonstration (RARM).\n\n"
                "commands:\n");
-  for (const Command& command : kCommands) std::fprintf(out, "  %-10s %s\n", command.name, command.summary);
+  for (const Command& command : kCommands) std::fprintf(out, "  %-13s %s\n", command.name, command.summary);
   std::fprintf(out, "\n'rarm <command> --help' shows a command's options.\n");
 }
 

@@ -56,4 +56,23 @@ std::vector<RolloutSet> read_benchmark_manifest(const std::string& path) {
   return sets;
 }
 
+std::vector<std::string> read_video_collection(const std::string& folder) {
+  const std::string path = (std::filesystem::path(folder) / "manifest.json").string();
+  std::ifstream in(path);
+  if (!in) throw Error(ErrorCode::kIo, path + ": cannot open the video collection's manifest");
+  const nlohmann::json manifest = nlohmann::json::parse(in, nullptr, /*allow_exceptions=*/false);
+  if (manifest.is_discarded() || !manifest.is_array()) {
+    throw Error(ErrorCode::kFormat, path + ": not a video collection manifest (needs an array of {\"id\": ...})");
+  }
+  std::vector<std::string> videos;
+  for (size_t i = 0; i < manifest.size(); ++i) {
+    const nlohmann::json& e = manifest[i];
+    if (!e.is_object() || !e.contains("id") || !e["id"].is_string()) {
+      throw Error(ErrorCode::kFormat, path + ": entry " + std::to_string(i) + " has no string \"id\"");
+    }
+    videos.push_back((std::filesystem::path(folder) / e["id"].get<std::string>()).string());
+  }
+  return videos;
+}
+
 }  // namespace rarm::eval

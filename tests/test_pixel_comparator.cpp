@@ -14,6 +14,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "evaluation.h"
+#include "moving_square.h"
 #include "model_comparator.h"
 #include "pixel_comparator.h"
 #include "pixel_features.h"
@@ -23,33 +24,10 @@
 namespace rarm::eval {
 namespace {
 
-constexpr int kSide = 32, kFrames = 40, kSquare = 8;
-constexpr uint8_t kBackground = 30;
-
-// A bright square sliding left to right over kFrames frames of kSide × kSide, its edge columns shaded by
-// coverage so that every frame differs from the last.
-Image square_at(double left) {
-  Image image{kSide, kSide, std::vector<uint8_t>(kSide * kSide * 3, kBackground)};
-  for (int x = 0; x < kSide; ++x) {
-    const double coverage = std::max(0.0, std::min(x + 1.0, left + kSquare) - std::max<double>(x, left));
-    const auto value = static_cast<uint8_t>(std::lround(kBackground + coverage * (255 - kBackground)));
-    for (int y = 12; y < 12 + kSquare; ++y) {
-      for (int c = 0; c < 3; ++c) image.rgb[(y * kSide + x) * 3 + c] = value;
-    }
-  }
-  return image;
-}
-
-std::vector<Image> moving_square() {
-  std::vector<Image> frames;
-  for (int t = 0; t < kFrames; ++t) frames.push_back(square_at(t * (kSide - kSquare) / (kFrames - 1.0)));
-  return frames;
-}
-
-std::vector<Image> reversed_video(std::vector<Image> frames) {
-  std::reverse(frames.begin(), frames.end());
-  return frames;
-}
+using testing::kFrames;
+using testing::kSide;
+using testing::moving_square;
+using testing::reversed_video;
 
 // The square parked where it is half way: nothing moves.
 std::vector<Image> static_video() { return std::vector<Image>(kFrames, moving_square()[kFrames / 2]); }

@@ -7,13 +7,16 @@
 Steps (all outputs under runs/reward-quality/, the page and its plots under docs/):
   1. the benchmark set (rarm-sim benchmark) unless runs/benchmark/manifest.json exists;
   2. the untrained network: the shipped training run's initial weights (train.train --export-untrained);
+     the pixel baseline's own slack: `rarm choose-slack --pixels` on the held-out play clips the shipped
+     model's slack was chosen on (rendered with `rarm-sim play` if missing);
   3. `rarm eval` of the shipped model with the pixel baseline and the untrained network, every reward mode,
      the reward-hacking probes, the full benchmark set;
   4. `rarm adapt` of the shipped model to each task's reference, and `rarm eval` of each adapted model on
      its task;
   5. `rarm eval` under every perturbation on a fixed subset (first 3 successes and failures of each task);
   6. the page.
-Every comparator runs through the same gate with the shipped model's default slack (in spread units).
+Every comparator runs through the same gate: the learned ones with the shipped model's default slack, the
+pixel baseline with the slack the same rule chose for it (both in spread units).
 """
 from __future__ import annotations
 
@@ -132,6 +135,8 @@ def main() -> None:
     parser.add_argument("--skip-done", action="store_true", help="reuse outputs of an interrupted run")
     parser.add_argument("--benchmark", type=pathlib.Path, default=ROOT / "runs/benchmark/manifest.json",
                         help="the benchmark manifest (rendered there if missing)")
+    parser.add_argument("--heldout", type=pathlib.Path, default=ROOT / "runs/play-heldout",
+                        help="held-out play clips for the pixel baseline's slack (rendered there if missing)")
     parser.add_argument("--work", type=pathlib.Path, default=ROOT / "runs/reward-quality")
     parser.add_argument("--page", type=pathlib.Path, default=ROOT / "docs/reward-quality.md")
     args = parser.parse_args()
@@ -150,6 +155,7 @@ def main() -> None:
     if not untrained.exists():
         run([sys.executable, "-m", "train.train", "--export-untrained", untrained, "--seed", "0"], cwd=ROOT / "tools")
     slack, unit = model_slack(model)
+    pixel_slack = choose_pixel_slack(rarm, sim, model, args.heldout.resolve(), work / "pixel-slack.json", args)
     common = ["--window-step", args.window_step, "--slack", slack, "--slack-unit", unit, "--threads",
               args.threads, "--quiet"]
     clean_every = ["--score-every", args.score_every]
@@ -157,7 +163,7 @@ def main() -> None:
     clean = work / "clean.json"
     if not (args.skip_done and clean.exists()):
         run([rarm, "eval", "--benchmark", manifest, "--model", model, "--baselines", f"pixels,{untrained}",
-             "--modes", ",".join(MODES), "--json", clean, "--out", work / "clean.md", "--plots", work / "plots",
+             "--pixel-slack", pixel_slack, "--modes", ",".join(MODES), "--json", clean, "--out", work / "clean.md", "--plots", work / "plots",
              *clean_every, *common])
 
     sets = benchmark_sets(manifest)
@@ -179,17 +185,30 @@ def main() -> None:
     perturbed = work / "perturbed.json"
     if not args.no_perturb and not (args.skip_done and perturbed.exists()):
         subset = subset_manifest(manifest, work / "subset-manifest.json", 3)
-        run([rarm, "eval", "--benchmark", subset, "--model", model, "--baselines", "pixels", "--perturb", "all",
+        run([rarm, "eval", "--benchmark", subset, "--model", model, "--baselines", "pixels", "--pixel-slack",
+             pixel_slack, "--perturb", "all",
              "--modes", "binary", "--no-audit", "--json", perturbed, "--score-every", args.perturb_score_every,
              *common])
 
     write_page(json.loads(clean.read_text())["tasks"], adapted_results,
-               [] if args.no_perturb else json.loads(perturbed.read_text())["tasks"], name, slack, unit, args, work,
-               docs)
+               [] if args.no_perturb else json.loads(perturbed.read_text())["tasks"], name, slack, unit,
+               pixel_slack, args, work, docs)
+
+
+def choose_pixel_slack(rarm: pathlib.Path, sim: pathlib.Path, model: pathlib.Path, heldout: pathlib.Path,
+                       report: pathlib.Path, args) -> float:
+    """The pixel baseline's slack (spread units) by the rule that chose the model's, on the same clips."""
+    if not (heldout / "manifest.json").exists():
+        run([sim, "play", "--assets", ROOT.parent / "shared/data/metaworld/assets", "--out", heldout, "--clips", 40,
+             "--frames", 64, "--seed", 7900000, "--jobs", args.threads])
+    if not (args.skip_done and report.exists()):
+        run([rarm, "choose-slack", "--pixels", "--model", model, "--data", heldout, "--threads", args.threads,
+             "--quiet", "--json", report])
+    return float(json.loads(report.read_text())["chosen_slack"])
 
 
 def write_page(clean: list[dict], adapted: list[dict], perturbed: list[dict], name: str, slack: float, unit: str,
-               args, work: pathlib.Path, docs: pathlib.Path) -> None:
+               pixel_slack: float, args, work: pathlib.Path, docs: pathlib.Path) -> None:
     tasks = [r["task"] for r in clean if r["task"] != "mean" and r["comparator"] == name]
     comparators = list(dict.fromkeys(r["comparator"] for r in clean))
     order = [c for c in comparators if c == "pixels"] + [c for c in comparators if c.endswith("untrained")] + [name]
@@ -205,8 +224,10 @@ def write_page(clean: list[dict], adapted: list[dict], perturbed: list[dict], na
              "seed 1000, 10 successes and 10 failures per task, 128×128, 250 steps):", "",
              "```sh", "/usr/bin/python3 tools/reward_quality.py --build build", "```", "",
              f"Settings: every comparator through the same reference, gate and reward code "
-             f"(`rarm eval`), slack {slack:g} ({unit} units, the shipped model's default), one scored step in "
-             f"{args.score_every}, reference clips every {args.window_step} frames. Comparators: `pixels` "
+             f"(`rarm eval`), slack {slack:g} ({unit} units, the shipped model's default) for the learned "
+             f"comparators and {pixel_slack:g} (spread units) for `pixels`, each chosen by the same rule "
+             f"(`rarm choose-slack`) on the same 40 held-out play clips, never on benchmark rollouts; one scored "
+             f"step in {args.score_every}, reference clips every {args.window_step} frames. Comparators: `pixels` "
              f"(24×24 normalised frames + frame differences, no learning), `{name}-untrained` (the training run's "
              f"initial weights), `{name}` (the shipped default), `{name} + adapt` (`rarm adapt` on each task's "
              f"reference for {args.adapt_minutes:g} min, then scored on that task).", "",
@@ -222,7 +243,7 @@ def write_page(clean: list[dict], adapted: list[dict], perturbed: list[dict], na
     lines += verdict(mean_of(f"{name} + adapt", "binary"), mean_of("pixels", "binary"))
     pixels_binary, pixels_ungated = mean_of("pixels", "binary"), mean_of("pixels", "ungated")
     if not pixels_binary.get("success_reward"):
-        lines += ["", "Caveat: at this slack the pixel baseline's gate rejects every step, so its binary rows are "
+        lines += ["", "Caveat: at its slack the pixel baseline's gate rejects every step, so its binary rows are "
                   "degenerate and \"beats the pixel baseline\" above means little. Without the gate (`ungated`) the "
                   f"pixel baseline reaches VOC {fmt(pixels_ungated.get('voc'))}, reversed VOC "
                   f"{fmt(pixels_ungated.get('reversed_voc'))}, failure/success "

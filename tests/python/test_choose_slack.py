@@ -1,6 +1,7 @@
 # SPDX-License-Identifier: Apache-2.0
-"""tools/train/choose_slack.py: picks κ from its grid on held-out clips and stores it in the config."""
+"""tools/train/choose_slack.py: runs `rarm choose-slack` on held-out clips and stores its κ in the config."""
 import json
+import os
 import pathlib
 import shutil
 import subprocess
@@ -8,11 +9,15 @@ import sys
 
 import numpy as np
 
+import pytest
+
 from rarm_ref import checkpoint, safetensors_io
 from test_adapt import write_square_video
 
 TOOLS = pathlib.Path(__file__).resolve().parents[2] / "tools"
 TINY_MODEL = pathlib.Path(__file__).resolve().parents[1] / "data/tiny_model.safetensors"
+RARM = pathlib.Path(os.environ.get("RARM_BUILD_DIR", TOOLS.parent / "build")).resolve() / "cli" / "rarm"
+pytestmark = pytest.mark.skipif(not RARM.exists(), reason=f"{RARM} is not built")
 
 
 def test_choose_slack_writes_a_spread_slack(tmp_path):
@@ -23,7 +28,7 @@ def test_choose_slack_writes_a_spread_slack(tmp_path):
     model = tmp_path / "model.safetensors"
     shutil.copy(TINY_MODEL, model)
     result = subprocess.run([sys.executable, "-m", "train.choose_slack", "--model", str(model), "--data",
-                             str(clips), "--write", "--threads", "1"],
+                             str(clips), "--write", "--threads", "1", "--rarm", str(RARM)],
                             cwd=TOOLS, capture_output=True, text=True, timeout=300)
     assert result.returncode == 0, result.stderr
     chosen = [line for line in result.stdout.splitlines() if line.endswith("<- chosen")]
@@ -44,5 +49,5 @@ def test_choose_slack_needs_two_clips(tmp_path):
     write_square_video(clips / "c0", 20, (0, 0, 255), 0)
     (clips / "manifest.json").write_text(json.dumps([{"id": "c0"}]))
     result = subprocess.run([sys.executable, "-m", "train.choose_slack", "--model", str(TINY_MODEL), "--data",
-                             str(clips)], cwd=TOOLS, capture_output=True, text=True, timeout=300)
+                             str(clips), "--rarm", str(RARM)], cwd=TOOLS, capture_output=True, text=True, timeout=300)
     assert result.returncode != 0 and "at least 2 videos" in result.stderr
