@@ -36,7 +36,7 @@ struct GemmShape {
 // Row counts are those of one 32-row task of linear(); n and k those of real layers.
 const GemmShape kGemmShapes[] = {{"tiny_qkv", 32, 192, 192},     {"tiny_mlp_up", 32, 768, 192},
                                  {"tiny_mlp_down", 32, 192, 768}, {"vits_mlp_up", 32, 1536, 384},
-                                 {"comparator_o", 32, 128, 128},  {"comparator_down", 32, 64, 128}};
+                                 {"comparator_down", 32, 64, 128}};
 
 void gemm_packed(benchmark::State& state, const KernelSet* k, GemmShape s) {
   const auto a = random_values(s.m * s.k, 1), b = random_values(s.n * s.k, 2), bias = random_values(s.n, 3);
