@@ -10,6 +10,7 @@ import math
 import os
 import pathlib
 import re
+import shutil
 import struct
 import subprocess
 
@@ -341,6 +342,43 @@ def test_eval_baselines_none_a_checkpoint_and_bad_lists(tmp_path, videos):
     assert "both be reported as 'pixels'" in run(*common, "--baselines", "pixels,pixels", expect=2).stderr
     assert "both be reported as 'tiny_model'" in run(*common, "--baselines", MODEL, expect=2).stderr
     assert "--window-step needs an integer >= 1" in run(*common, "--window-step", 0, expect=2).stderr
+
+
+def test_choose_slack_for_the_model_and_the_pixel_baseline(tmp_path):
+    for i in range(3):
+        write_video(tmp_path / f"v{i}.mp4", 14, seed=10 + i)
+    (tmp_path / "manifest.json").write_text(json.dumps([{"id": f"v{i}.mp4"} for i in range(3)]))
+    for extra in ([], ["--pixels"]):
+        result = run("choose-slack", "--data", tmp_path, "--model", MODEL, "--threads", 1, "--quiet",
+                     "--json", tmp_path / "slack.json", *extra)
+        report = json.loads((tmp_path / "slack.json").read_text())
+        assert report["comparator"] == ("pixels" if extra else str(MODEL)) and report["videos"] == 3
+        assert report["slacks"] == [0.25 * k for k in range(1, 25)]
+        assert report["chosen_slack"] in report["slacks"]
+        for rates in (report["changed"], report["reversed"], report["other"]):
+            assert all(0.0 <= r <= 1.0 for r in rates) and rates == sorted(rates)  # a wider slack accepts more
+        assert f"chosen slack {report['chosen_slack']:g}" in result.stdout
+    (tmp_path / "one" / "v0.mp4").parent.mkdir()
+    shutil.copy(tmp_path / "v0.mp4", tmp_path / "one" / "v0.mp4")
+    (tmp_path / "one" / "manifest.json").write_text(json.dumps([{"id": "v0.mp4"}]))
+    assert "at least 2 videos" in run("choose-slack", "--data", tmp_path / "one", "--model", MODEL, "--quiet",
+                                      expect=1).stderr
+
+
+def test_eval_pixel_slack_applies_to_the_pixel_baseline_only(tmp_path, videos):
+    common = ["eval", "--reference", videos["reference"], "--successes", videos["rollout"], "--failures",
+              videos["reference"], "--model", MODEL, "--quiet", "--no-audit", "--window-step", 1]
+    reports = {}
+    for slack in (0, 6):
+        run(*common, "--pixel-slack", slack, "--json", tmp_path / f"r{slack}.json")
+        reports[slack] = {t["comparator"]: t for t in json.loads((tmp_path / f"r{slack}.json").read_text())["tasks"]
+                          if t["task"] != "mean"}
+    assert reports[0]["tiny_model"] == reports[6]["tiny_model"]
+    # the gate accepts a superset of the matches at the wider slack, so the final progress cannot fall
+    narrow, wide = (reports[k]["pixels"]["modes"]["binary"]["clean"] for k in (0, 6))
+    assert wide["success_final_progress"] >= narrow["success_final_progress"]
+    assert wide["success_final_progress"] > 0
+    assert "--pixel-slack must be >= 0" in run(*common, "--pixel-slack", -1, expect=2).stderr
 
 
 def test_eval_rejects_a_manifest_without_reference(tmp_path):
