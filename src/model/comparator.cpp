@@ -8,6 +8,24 @@
 #include "util/check.h"
 
 namespace rarm {
+namespace {
+
+// What the folded-attention kernels read (kernels::FoldedAttentionArgs): each head's keys packed one after
+// another, and F packed as an [C, heads·n_k] weight, by `pack` (pack_weights or pack_weights_bf16) into
+// `size(n, k)` elements each.
+template <typename T, typename Pack, typename Size>
+void pack_pair_operands(const Mat& k, const Mat& folded, int64_t heads, Pack pack, Size size, std::vector<T>& keys,
+                        std::vector<T>& folded_packed) {
+  const int64_t head_dim = k.cols() / heads, per_head = size(k.rows(), head_dim);
+  keys.resize(static_cast<size_t>(per_head * heads));
+  for (int64_t head = 0; head < heads; ++head) {
+    pack(k.rows(), head_dim, k.data() + head * head_dim, k.cols(), keys.data() + head * per_head);
+  }
+  folded_packed.resize(static_cast<size_t>(size(folded.rows(), folded.cols())));
+  pack(folded.rows(), folded.cols(), folded.data(), folded.cols(), folded_packed.data());
+}
+
+}  // namespace
 
 Comparator::Comparator(const ModelConfig& config, const ComparatorWeights& weights)
     : config_(config),
@@ -52,21 +70,11 @@ ReferenceClip Comparator::reference(const Mat& clip, ThreadPool& pool) const {
         weights_.o.weight.middleCols(head * head_dim, head_dim) * out.v.middleCols(head * head_dim, head_dim).transpose();
   }
   if (bf16()) {
-    const int64_t per_head = kernels::packed_size_bf16(keys, head_dim);
-    out.k_bf16.resize(static_cast<size_t>(per_head * heads));
-    for (int64_t head = 0; head < heads; ++head) {
-      kernels::pack_weights_bf16(keys, head_dim, out.k.data() + head * head_dim, C, out.k_bf16.data() + head * per_head);
-    }
-    out.folded_bf16.resize(static_cast<size_t>(kernels::packed_size_bf16(C, heads * keys)));
-    kernels::pack_weights_bf16(C, heads * keys, folded.data(), folded.cols(), out.folded_bf16.data());
+    pack_pair_operands(out.k, folded, heads, kernels::pack_weights_bf16, kernels::packed_size_bf16, out.k_bf16,
+                       out.folded_bf16);
   } else {
-    const int64_t per_head = kernels::packed_size(keys, head_dim);
-    out.k_packed.resize(static_cast<size_t>(per_head * heads));
-    for (int64_t head = 0; head < heads; ++head) {
-      kernels::pack_weights(keys, head_dim, out.k.data() + head * head_dim, C, out.k_packed.data() + head * per_head);
-    }
-    out.folded_packed.resize(static_cast<size_t>(kernels::packed_size(C, heads * keys)));
-    kernels::pack_weights(C, heads * keys, folded.data(), folded.cols(), out.folded_packed.data());
+    pack_pair_operands(out.k, folded, heads, kernels::pack_weights, kernels::packed_size, out.k_packed,
+                       out.folded_packed);
   }
   return out;
 }
