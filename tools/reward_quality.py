@@ -163,7 +163,8 @@ def main() -> None:
     clean = work / "clean.json"
     if not (args.skip_done and clean.exists()):
         run([rarm, "eval", "--benchmark", manifest, "--model", model, "--baselines", f"pixels,{untrained}",
-             "--pixel-slack", pixel_slack, "--modes", ",".join(MODES), "--json", clean, "--out", work / "clean.md", "--plots", work / "plots",
+             "--pixel-slack", pixel_slack, "--modes", ",".join(MODES), "--json", clean, "--out", work / "clean.md",
+             "--plots", work / "plots",
              *clean_every, *common])
 
     sets = benchmark_sets(manifest)
@@ -195,12 +196,22 @@ def main() -> None:
                pixel_slack, args, work, docs)
 
 
+# The play clips of tools/retrain_rarm_tiny.sh: (clips, first seed) for training and for choosing slacks.
+TRAINING_PLAY, HELDOUT_PLAY = (818, 7000000), (40, 7900000)
+
+
+def render_play(sim: pathlib.Path, out: pathlib.Path, clips_and_seed: tuple[int, int], threads: int) -> None:
+    """`rarm-sim play` clips (64 frames each) into `out`, unless they are there already."""
+    if not (out / "manifest.json").exists():
+        clips, seed = clips_and_seed
+        run([sim, "play", "--assets", ROOT.parent / "shared/data/metaworld/assets", "--out", out, "--clips", clips,
+             "--frames", 64, "--seed", seed, "--jobs", threads])
+
+
 def choose_pixel_slack(rarm: pathlib.Path, sim: pathlib.Path, model: pathlib.Path, heldout: pathlib.Path,
                        report: pathlib.Path, args) -> float:
     """The pixel baseline's slack (spread units) by the rule that chose the model's, on the same clips."""
-    if not (heldout / "manifest.json").exists():
-        run([sim, "play", "--assets", ROOT.parent / "shared/data/metaworld/assets", "--out", heldout, "--clips", 40,
-             "--frames", 64, "--seed", 7900000, "--jobs", args.threads])
+    render_play(sim, heldout, HELDOUT_PLAY, args.threads)
     if not (args.skip_done and report.exists()):
         run([rarm, "choose-slack", "--pixels", "--model", model, "--data", heldout, "--threads", args.threads,
              "--quiet", "--json", report])
@@ -242,14 +253,15 @@ def write_page(clean: list[dict], adapted: list[dict], perturbed: list[dict], na
     lines += ["", f"`{name} + adapt`:"]
     lines += verdict(mean_of(f"{name} + adapt", "binary"), mean_of("pixels", "binary"))
     pixels_binary, pixels_ungated = mean_of("pixels", "binary"), mean_of("pixels", "ungated")
-    if not pixels_binary.get("success_reward"):
-        lines += ["", "Caveat: at its slack the pixel baseline's gate rejects every step, so its binary rows are "
-                  "degenerate and \"beats the pixel baseline\" above means little. Without the gate (`ungated`) the "
-                  f"pixel baseline reaches VOC {fmt(pixels_ungated.get('voc'))}, reversed VOC "
-                  f"{fmt(pixels_ungated.get('reversed_voc'))}, failure/success "
-                  f"{fmt(pixels_ungated.get('failure_success_ratio'))}, against {fmt(mean_of(name, 'ungated').get('voc'))}, "
-                  f"{fmt(mean_of(name, 'ungated').get('reversed_voc'))}, "
-                  f"{fmt(mean_of(name, 'ungated').get('failure_success_ratio'))} for `{name}`."]
+    model_binary, model_ungated = mean_of(name, "binary"), mean_of(name, "ungated")
+    lines += ["", f"How much each gate lets through matters here: at their slacks the mean success earns "
+              f"{fmt(pixels_binary.get('success_reward'))} binary reward with `pixels` and "
+              f"{fmt(model_binary.get('success_reward'))} with `{name}`. Without the gate (`ungated`) the pixel "
+              f"baseline reaches VOC {fmt(pixels_ungated.get('voc'))}, reversed VOC "
+              f"{fmt(pixels_ungated.get('reversed_voc'))}, failure/success "
+              f"{fmt(pixels_ungated.get('failure_success_ratio'))} and AUC {fmt(pixels_ungated.get('auc'))}, "
+              f"against {fmt(model_ungated.get('voc'))}, {fmt(model_ungated.get('reversed_voc'))}, "
+              f"{fmt(model_ungated.get('failure_success_ratio'))} and {fmt(model_ungated.get('auc'))} for `{name}`."]
     for mode in MODES:
         lines += ["", f"## Reward mode `{mode}`", ""]
         rows = [(t, c, r["modes"][mode]["clean"]) for t in tasks for c in order for r in everything
