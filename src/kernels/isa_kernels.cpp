@@ -447,8 +447,8 @@ void attention_packed_keys(const AttentionArgs& p, const float* k_packed) {
 template <typename Packed, typename Product>
 void folded_attention_with(const FoldedAttentionArgs& p, const Packed* k_packed, int64_t key_panel_size,
                            const Packed* f_packed, Product product) {
-  // Query rows per tile: enough for the micro-kernel's 12-row tiles (16 and 32 measured slower on the
-  // comparator's 80 rows), as many as the 64 KiB probability tile holds for wider rows.
+  // Query rows per tile: 48 (four of the micro-kernel's 12-row tiles) measured at least as fast as 16, 32 and
+  // 80 on the comparator's 80 rows; fewer when a row of probabilities is wider than 64 KiB / 48.
   const int64_t width = p.heads * p.n_k;
   const int64_t rows_per_tile = std::clamp<int64_t>(kMaxFoldedWidth / width, 1, 48);
   alignas(64) float prob[kMaxFoldedWidth];
