@@ -190,7 +190,7 @@ std::string markdown(const json& report, const Options& o) {
      << o.plan.threads << " threads; commit " << m["commit"].get<std::string>() << "; "
      << m["date"].get<std::string>() << ". Measured peak f32 rate on " << o.plan.threads << " threads: "
      << cell(m["peak_gflops"].get<double>()) << " GFLOP/s. Medians of " << o.plan.runs
-     << " runs after 2 warm-ups, milliseconds.\n\n";
+     << " runs after 2 warm-ups (0.3 s at least), milliseconds.\n\n";
   const int key_refs = o.plan.refs.size() > 1 ? o.plan.refs[1] : o.plan.refs.front();
   for (const json& config : report["configs"]) {
     md << "### " << config["config"].get<std::string>() << "\n\n| runtime | encoder ms/frame | ms/frame at batch 8 |";

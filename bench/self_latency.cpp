@@ -18,10 +18,12 @@ namespace rarm::bench {
 
 namespace {
 
-// Median of `runs` timed calls of `work` after two warm-up calls, in milliseconds.
+// Median of `runs` timed calls of `work` after at least two warm-up calls and 0.3 s (as the peers do:
+// bench/peers/peer_common.py says why), in milliseconds.
 template <typename Work>
 double median_ms(int runs, Work&& work) {
-  for (int w = 0; w < 2; ++w) work();
+  const auto warm_start = std::chrono::steady_clock::now();
+  for (int w = 0; w < 2 || std::chrono::steady_clock::now() - warm_start < std::chrono::milliseconds(300); ++w) work();
   std::vector<double> ms;
   for (int r = 0; r < runs; ++r) {
     const auto start = std::chrono::steady_clock::now();

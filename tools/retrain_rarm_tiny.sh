@@ -11,7 +11,7 @@
 # training uses CUDA.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-build=${1:-build}
+build=$(cd "${1:-build}" && pwd)  # absolute: some commands below run in tools/
 minutes=${2:-85}
 assets=${RARM_METAWORLD_ASSETS:-../shared/data/metaworld/assets}
 videos=$(cd ../shared/data/videos && pwd)
@@ -29,6 +29,7 @@ fi
   --out ../runs/rarm-tiny --minutes "$minutes" --seed 0 \
   --data "$videos:0.3" --data ../runs/play:0.7)
 cp runs/rarm-tiny/model.safetensors models/rarm-tiny.safetensors
-(cd tools && env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE /usr/bin/python3 -m train.choose_slack \
+# The slack rule runs in the built tool (rarm choose-slack), the same for the model and the pixel baseline.
+(cd tools && /usr/bin/python3 -m train.choose_slack --rarm "$build/cli/rarm" \
   --model ../models/rarm-tiny.safetensors --data ../runs/play-heldout --write)
 echo "models/rarm-tiny.safetensors <- runs/rarm-tiny/model.safetensors, slack chosen on runs/play-heldout"

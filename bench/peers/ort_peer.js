@@ -12,6 +12,7 @@ const path = require('path');
 const ort = require('onnxruntime-node');
 
 const WARMUPS = 2;
+const WARMUP_SECONDS = 0.3;
 const SEED = 20261215;
 
 function usage(message) {
@@ -100,7 +101,9 @@ async function checkAgainstTorch(session, dir, check) {
 }
 
 async function medianMs(fn, runs) {
-  for (let i = 0; i < WARMUPS; i++) await fn();
+  // At least WARMUPS calls and WARMUP_SECONDS (peer_common.py says why).
+  const warmStart = process.hrtime.bigint();
+  for (let i = 0; i < WARMUPS || Number(process.hrtime.bigint() - warmStart) / 1e9 < WARMUP_SECONDS; i++) await fn();
   const times = [];
   for (let i = 0; i < runs; i++) {
     const start = process.hrtime.bigint();

@@ -16,6 +16,9 @@ REPO = pathlib.Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(REPO / "tools"))  # the PyTorch reference model, rarm_ref
 
 WARMUPS = 2
+# Warm-up lasts at least this long too: a process's first tens of milliseconds can run several times
+# slower (its threads not yet spread over the cores), and a 2 ms call would finish its 2 warm-ups inside them.
+WARMUP_SECONDS = 0.3
 REPORT_KEYS = ("runtime", "version", "model", "threads", "runs", "refs", "encoder_ms",
                "encoder_batch8_ms_per_frame", "step_ms", "peak_rss_mb", "notes")
 
@@ -41,7 +44,8 @@ def peer_arguments(description: str) -> argparse.ArgumentParser:
     parser.add_argument("--refs", type=parse_refs, default=parse_refs("64,128,256"),
                         help="reference clip counts M for step_ms, comma-separated (default 64,128,256)")
     parser.add_argument("--runs", type=positive_int, default=10,
-                        help=f"timed repetitions after {WARMUPS} warm-ups; the median is reported (default 10)")
+                        help=f"timed repetitions after {WARMUPS} warm-ups (and {WARMUP_SECONDS} s at least); the median is "
+                             "reported (default 10)")
     parser.add_argument("--json", required=True, type=pathlib.Path, help="where to write the JSON report")
     return parser
 
@@ -72,9 +76,12 @@ def configure_torch(threads: int) -> None:
 
 
 def median_ms(fn, runs: int) -> float:
-    """Median wall-clock milliseconds of `runs` calls of fn() after WARMUPS untimed calls."""
-    for _ in range(WARMUPS):
+    """Median wall-clock milliseconds of `runs` calls of fn() after at least WARMUPS untimed calls and
+    WARMUP_SECONDS."""
+    start, calls = time.perf_counter(), 0
+    while calls < WARMUPS or time.perf_counter() - start < WARMUP_SECONDS:
         fn()
+        calls += 1
     times = []
     for _ in range(runs):
         start = time.perf_counter()
