@@ -139,9 +139,10 @@ ModelWeights load_weights(const io::SafetensorsFile& file, const ModelConfig& c,
   k.norm_z = w.norm("comparator.norm_z");
   k.down = w.linear("comparator.down_proj");
   k.head = w.linear("comparator.head");
-  // Packed last, after the LoRA merge changed the encoder's projections.
+  // Packed last, after the LoRA merge changed the encoder's projections. The comparator's o_proj is not:
+  // it is folded into each reference clip's values from its f32 weight (Comparator::reference).
   for (Linear* l : {&e.patch_embed, &t.in_proj, &t.q, &t.k, &t.v, &t.o, &t.up, &t.down, &k.q, &k.k, &k.v,
-                    &k.o, &k.down}) {
+                    &k.down}) {
     l->pack(precision);
   }
   for (EncoderLayerWeights& layer : e.layers) {
