@@ -86,6 +86,29 @@ def test_temporal_rope_tells_a_clip_from_its_reversal():
     assert abs(float(forward - reversed_)) > 1e-3
 
 
+def test_score_grid_scores_every_pair_like_score_pair():
+    """The training loss's all-pairs scorer (output projection folded into the values) equals pair-by-pair
+    scoring, including for more queries than references."""
+    cfg = make_tiny_model.TINY
+    model = RarmModel(cfg)
+    make_tiny_model.randomize(model, 6)
+    model = model.double()
+    comparator = model.comparator
+    tokens = cfg.clip_length * cfg.pool_grid ** 2
+    x = torch.randn(5, tokens, cfg.temporal_dim, dtype=torch.float64)
+    y = torch.randn(3, tokens, cfg.temporal_dim, dtype=torch.float64)
+    with torch.no_grad():
+        q = comparator.queries(x)
+        k, v = comparator.keys_values(y)
+        grid = comparator.score_grid(x, q, k, v)
+        pairs = torch.stack([comparator.score_pair(x[i:i + 1].expand(3, -1, -1), q[i:i + 1].expand(3, -1, -1),
+                                                   k, v) for i in range(5)])
+        assert grid.shape == (5, 3)
+        assert torch.allclose(grid, pairs, rtol=0, atol=1e-12)
+        assert torch.equal(comparator.score_matrix(x, y), grid)
+        assert grid.std() > 1e-3  # distinct scores: a mix-up of pairs would show
+
+
 def test_committed_tiny_goldens_are_current():
     """tools/gen_golden.py on the committed tiny model reproduces tests/data/golden/tiny.safetensors."""
     committed, _ = safetensors_io.read(DATA / "golden/tiny.safetensors")

@@ -8,7 +8,7 @@ import torch
 
 import make_tiny_model
 from rarm_ref.model import RarmModel
-from train.loss import snn_loss
+from train.loss import snn_loss, snn_loss_on_clips
 from train.sampler import ANCHOR, DISJOINT, POSITIVE, REVERSED, ClipSampler, SamplerConfig, clip_roles, min_frames
 
 CFG = make_tiny_model.TINY
@@ -103,3 +103,41 @@ def test_loss_prefers_positives_that_match_the_anchor():
     assert abs(loss.item() - np.log(candidates / PLAIN.positives)) < 1.0
     loss.backward()
     assert any(p.grad is not None and p.grad.abs().sum() > 0 for p in model.parameters())
+
+
+class DotComparator:
+    """Scores a pair by the dot product of the clips' first tokens: lets a test hand-make the score matrix."""
+
+    def queries(self, x):
+        return x
+
+    def keys_values(self, y):
+        return y, y
+
+    def score_grid(self, x, q, k, v):
+        self.anchors = x.shape[0]
+        return x[:, 0] @ k[:, 0].t()
+
+
+def test_every_region_clip_is_an_anchor_for_the_others():
+    roles = clip_roles(PLAIN)  # anchor, 2 positives, 2 disjoint, 1 reversed
+    n_videos, per_video = 3, len(roles)
+    # Region clips (anchor and positives) of video i carry one-hot i; the others carry nothing alike.
+    x = torch.zeros(n_videos * per_video, 1, n_videos + n_videos * per_video)
+    for i in range(n_videos):
+        for j, role in enumerate(roles):
+            x[i * per_video + j, 0, i if role in (ANCHOR, POSITIVE) else n_videos + i * per_video + j] = 1.0
+    model = type("Stub", (), {"comparator": DotComparator()})()
+    loss, accuracy = snn_loss_on_clips(model, x, roles, tau=0.5)
+    assert model.comparator.anchors == n_videos * (1 + PLAIN.positives)
+    # Each of the 9 anchors: 2 positives at logit 2, the other 15 candidates at 0; itself left out.
+    candidates = n_videos * per_video - 1
+    expected = np.log(2 * np.exp(2.0) + (candidates - 2)) - np.log(2 * np.exp(2.0))
+    assert accuracy.item() == 1.0
+    assert loss.item() == pytest.approx(expected, rel=1e-5)
+    # A reversed clip that matches its region as well as the positives enters each denominator at their score.
+    for i in range(n_videos):
+        x[i * per_video + roles.index(REVERSED), 0, i] = 1.0
+    loss_confused, _ = snn_loss_on_clips(model, x, roles, tau=0.5)
+    assert loss_confused.item() == pytest.approx(np.log(3 * np.exp(2.0) + candidates - 3) - np.log(2 * np.exp(2.0)),
+                                                 rel=1e-5)

@@ -274,16 +274,29 @@ class Comparator(nn.Module):
         k, v = self.keys_values(y)
         return self.score_pair(x, self.queries(x), k, v)
 
+    def score_grid(self, x, q, k, v):
+        """g(x[i], y[j]) for every i < A and j < N: [A, N], from x [A, n, C], its queries q and the keys and
+        values k, v [N, n, C] of the y side. Same scores as score_pair on every pair, but no pair operand is
+        copied and the output projection is applied to each y's values once (per head) instead of to every
+        pair's attention output: the training loss scores every anchor against every clip of its batch."""
+        A, n, C = q.shape
+        N, h = k.shape[0], self.heads
+        dh = C // h
+        qh = q.reshape(A * n, h, dh).transpose(0, 1)                     # [h, A·n, dh]
+        kh = k.reshape(N * n, h, dh).permute(1, 2, 0)                    # [h, dh, N·n]
+        weights = torch.softmax((qh @ kh).view(h, A, n, N, n) * dh ** -0.5, dim=-1)
+        vh = v.reshape(N, n, h, dh).permute(0, 2, 1, 3)                  # [N, h, n, dh]
+        folded = vh @ self.o_proj.weight.view(C, h, dh).permute(1, 2, 0)  # [N, h, n, C]: v_h · W_o,hᵀ
+        weights = weights.permute(3, 1, 2, 0, 4).reshape(N, A * n, h * n)  # [N, A·n, h·n]
+        attended = (weights @ folded.reshape(N, h * n, C)).view(N, A, n, C).transpose(0, 1)
+        z = x[:, None] + attended + self.o_proj.bias
+        u_mean = F.gelu(self.down_proj(self.norm_z(z))).mean(dim=2)
+        return self.head(u_mean).squeeze(-1)
+
     def score_matrix(self, queries_x, refs_y):
         """g(queries_x[i], refs_y[j]) for all i, j: [Mq, Mr], each side projected once."""
-        q = self.queries(queries_x)
         k, v = self.keys_values(refs_y)
-        mq, mr = queries_x.shape[0], refs_y.shape[0]
-        rows = []
-        for i in range(mq):
-            rows.append(self.score_pair(queries_x[i:i + 1].expand(mr, -1, -1), q[i:i + 1].expand(mr, -1, -1),
-                                        k, v))
-        return torch.stack(rows)
+        return self.score_grid(queries_x, self.queries(queries_x), k, v)
 
 
 class RarmModel(nn.Module):

@@ -21,37 +21,34 @@ def snn_loss_on_clips(model: RarmModel, x: torch.Tensor, roles: list[int], tau: 
                       groups: list[int] | None = None):
     """x [V·K, n, C]: clip representations of V videos with K clips each, in `roles` order.
 
-    For each video's anchor a, the candidates are every other clip of the batch; positives are the same
-    video's POSITIVE clips, all others are negatives (its disjoint and reversed clips, and every clip of the
-    other videos). L = −log Σ_p e^{g(a,p)/τ} / Σ_c e^{g(a,c)/τ}, averaged over anchors.
+    Every clip of a video's anchor region (its ANCHOR and POSITIVE clips) is an anchor a in turn, and the
+    region's other clips are its positives: the region's clips are exchangeable draws, and three anchors
+    per video cost one more comparator pass instead of more encoded frames. Every other clip of the batch
+    is a negative (the video's disjoint and reversed clips, and every clip of the other videos).
+    L = −log Σ_p e^{g(a,p)/τ} / Σ_c e^{g(a,c)/τ} over all candidates c ≠ a, averaged over anchors.
     `groups` (one id per video, default all different): clips of another video of the anchor's group are
     left out of its candidates — for several anchors drawn from one long video, whose clips may overlap.
     Returns (loss, accuracy: how often the best-scoring candidate is a positive).
     """
-    n_clips, n, C = x.shape
+    n_clips = x.shape[0]
     per_video = len(roles)
     n_videos = n_clips // per_video
-    anchors = torch.arange(n_videos) * per_video + roles.index(ANCHOR)
-    comparator = model.comparator
-    q = comparator.queries(x[anchors])
-    k, v = comparator.keys_values(x)
-    B = anchors.shape[0]
-    scores = comparator.score_pair(
-        x[anchors][:, None].expand(B, n_clips, n, C).reshape(B * n_clips, n, C),
-        q[:, None].expand(B, n_clips, n, C).reshape(B * n_clips, n, C),
-        k[None].expand(B, n_clips, n, C).reshape(B * n_clips, n, C),
-        v[None].expand(B, n_clips, n, C).reshape(B * n_clips, n, C)).view(B, n_clips)
     role = torch.tensor(roles).repeat(n_videos)
     video = torch.arange(n_videos).repeat_interleave(per_video)
-    own = video[None, :] == torch.arange(n_videos)[:, None]
-    positive = own & (role[None, :] == POSITIVE)
-    excluded = torch.zeros(B, n_clips, dtype=torch.bool)
-    excluded[torch.arange(B), anchors] = True
+    in_region = (role == ANCHOR) | (role == POSITIVE)
+    anchors = torch.nonzero(in_region).squeeze(1)
+    comparator = model.comparator
+    k, v = comparator.keys_values(x)
+    scores = comparator.score_grid(x[anchors], comparator.queries(x[anchors]), k, v)  # [anchors, clips]
+    own = video[anchors][:, None] == video[None, :]
+    excluded = anchors[:, None] == torch.arange(n_clips)[None, :]
+    positive = own & in_region[None, :] & ~excluded
     if groups is not None:
         group = torch.tensor(groups)[video]
-        excluded |= (group[None, :] == torch.tensor(groups)[:, None]) & ~own
+        excluded |= (group[anchors][:, None] == group[None, :]) & ~own
     logits = (scores / tau).masked_fill(excluded, float("-inf"))
+    rows = torch.arange(anchors.shape[0])
     loss = (torch.logsumexp(logits, dim=1)
             - torch.logsumexp(logits.masked_fill(~positive, float("-inf")), dim=1)).mean()
-    accuracy = positive[torch.arange(B), logits.argmax(dim=1)].float().mean()
+    accuracy = positive[rows, logits.argmax(dim=1)].float().mean()
     return loss, accuracy
