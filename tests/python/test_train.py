@@ -119,7 +119,8 @@ class DotComparator:
         return x[:, 0] @ k[:, 0].t()
 
 
-def test_every_region_clip_is_an_anchor_for_the_others():
+@pytest.mark.parametrize("region_anchors", [False, True])
+def test_anchors_and_their_positives(region_anchors):
     roles = clip_roles(PLAIN)  # anchor, 2 positives, 2 disjoint, 1 reversed
     n_videos, per_video = 3, len(roles)
     # Region clips (anchor and positives) of video i carry one-hot i; the others carry nothing alike.
@@ -128,9 +129,10 @@ def test_every_region_clip_is_an_anchor_for_the_others():
         for j, role in enumerate(roles):
             x[i * per_video + j, 0, i if role in (ANCHOR, POSITIVE) else n_videos + i * per_video + j] = 1.0
     model = type("Stub", (), {"comparator": DotComparator()})()
-    loss, accuracy = snn_loss_on_clips(model, x, roles, tau=0.5)
-    assert model.comparator.anchors == n_videos * (1 + PLAIN.positives)
-    # Each of the 9 anchors: 2 positives at logit 2, the other 15 candidates at 0; itself left out.
+    loss, accuracy = snn_loss_on_clips(model, x, roles, tau=0.5, region_anchors=region_anchors)
+    assert model.comparator.anchors == n_videos * (1 + PLAIN.positives if region_anchors else 1)
+    # Each anchor (each video's ANCHOR clip, or each of its region clips): 2 positives at logit 2, the other
+    # 15 candidates at 0; itself left out.
     candidates = n_videos * per_video - 1
     expected = np.log(2 * np.exp(2.0) + (candidates - 2)) - np.log(2 * np.exp(2.0))
     assert accuracy.item() == 1.0
@@ -138,6 +140,6 @@ def test_every_region_clip_is_an_anchor_for_the_others():
     # A reversed clip that matches its region as well as the positives enters each denominator at their score.
     for i in range(n_videos):
         x[i * per_video + roles.index(REVERSED), 0, i] = 1.0
-    loss_confused, _ = snn_loss_on_clips(model, x, roles, tau=0.5)
+    loss_confused, _ = snn_loss_on_clips(model, x, roles, tau=0.5, region_anchors=region_anchors)
     assert loss_confused.item() == pytest.approx(np.log(3 * np.exp(2.0) + candidates - 3) - np.log(2 * np.exp(2.0)),
                                                  rel=1e-5)

@@ -9,22 +9,23 @@ from rarm_ref.model import RarmModel
 from .sampler import ANCHOR, POSITIVE
 
 
-def snn_loss(model: RarmModel, clips: torch.Tensor, roles: list[int], tau: float = 0.1):
+def snn_loss(model: RarmModel, clips: torch.Tensor, roles: list[int], tau: float = 0.1,
+             region_anchors: bool = False):
     """clips [V·K, T, 3, S, S] from V videos with K clips each (roles per clip of one video); see
     snn_loss_on_clips."""
     n_clips, T = clips.shape[:2]
     pooled = model.encode_frames(clips.flatten(0, 1)).unflatten(0, (n_clips, T))
-    return snn_loss_on_clips(model, model.encode_clips(pooled), roles, tau)
+    return snn_loss_on_clips(model, model.encode_clips(pooled), roles, tau, region_anchors=region_anchors)
 
 
 def snn_loss_on_clips(model: RarmModel, x: torch.Tensor, roles: list[int], tau: float = 0.1,
-                      groups: list[int] | None = None):
+                      groups: list[int] | None = None, region_anchors: bool = False):
     """x [V·K, n, C]: clip representations of V videos with K clips each, in `roles` order.
 
-    Every clip of a video's anchor region (its ANCHOR and POSITIVE clips) is an anchor a in turn, and the
-    region's other clips are its positives: the region's clips are exchangeable draws, and three anchors
-    per video cost one more comparator pass instead of more encoded frames. Every other clip of the batch
-    is a negative (the video's disjoint and reversed clips, and every clip of the other videos).
+    Each video's ANCHOR clip is an anchor a whose positives are the other clips of its anchor region (the
+    POSITIVE clips). With `region_anchors`, every clip of the region is an anchor in turn, the region's
+    others its positives (more anchors for one more comparator pass, no more encoded frames). Every other
+    clip of the batch is a negative (the video's disjoint and reversed clips, every clip of the other videos).
     L = −log Σ_p e^{g(a,p)/τ} / Σ_c e^{g(a,c)/τ} over all candidates c ≠ a, averaged over anchors.
     `groups` (one id per video, default all different): clips of another video of the anchor's group are
     left out of its candidates — for several anchors drawn from one long video, whose clips may overlap.
@@ -36,7 +37,7 @@ def snn_loss_on_clips(model: RarmModel, x: torch.Tensor, roles: list[int], tau: 
     role = torch.tensor(roles).repeat(n_videos)
     video = torch.arange(n_videos).repeat_interleave(per_video)
     in_region = (role == ANCHOR) | (role == POSITIVE)
-    anchors = torch.nonzero(in_region).squeeze(1)
+    anchors = torch.nonzero(in_region if region_anchors else role == ANCHOR).squeeze(1)
     comparator = model.comparator
     k, v = comparator.keys_values(x)
     scores = comparator.score_grid(x[anchors], comparator.queries(x[anchors]), k, v)  # [anchors, clips]

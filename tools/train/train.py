@@ -125,6 +125,8 @@ def main() -> None:
     parser.add_argument("--lr", type=float, default=5e-4)
     parser.add_argument("--weight-decay", type=float, default=0.05)
     parser.add_argument("--warmup", type=int, default=50, help="linear warm-up steps")
+    parser.add_argument("--region-anchors", action="store_true",
+                        help="every clip of an anchor region is an anchor (3 per video), not only the anchor clip")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--threads", type=int, default=2)
     parser.add_argument("--save-every", type=int, default=50)
@@ -204,7 +206,8 @@ def main() -> None:
         lr = learning_rate(state["step"], total, args.lr, args.warmup)
         for group in optimiser.param_groups:
             group["lr"] = lr
-        loss, accuracy = snn_loss(model, clips.to(device), roles)
+        loss, accuracy = snn_loss(model, clips.to(device), roles,
+                                  region_anchors=args.region_anchors)
         optimiser.zero_grad(set_to_none=True)
         loss.backward()
         torch.nn.utils.clip_grad_norm_(model.parameters(), 1.0)
