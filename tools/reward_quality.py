@@ -14,7 +14,8 @@ Steps (all outputs under runs/reward-quality/, the page and its plots under docs
   4. `rarm adapt` of the shipped model to each task's reference, and `rarm eval` of each adapted model on
      its task;
   5. `rarm eval` under every perturbation on a fixed subset (first 3 successes and failures of each task);
-  6. the page.
+  6. `rarm score` of every benchmark rollout with the shipped model (binary), for the reward by failure mode;
+  7. the page.
 Every comparator runs through the same gate: the learned ones with the shipped model's default slack, the
 pixel baseline with the slack the same rule chose for it (both in spread units).
 """
@@ -191,9 +192,59 @@ def main() -> None:
              "--modes", "binary", "--no-audit", "--json", perturbed, "--score-every", args.perturb_score_every,
              *common])
 
+    by_mode = work / "failure-modes.json"
+    if not (args.skip_done and by_mode.exists()):
+        by_mode.write_text(json.dumps(score_rollouts(rarm, model, manifest, work / "scores",
+                                                     [*clean_every, *common]), indent=1))
+
     write_page(json.loads(clean.read_text())["tasks"], adapted_results,
                [] if args.no_perturb else json.loads(perturbed.read_text())["tasks"], name, slack, unit,
-               pixel_slack, args, work, docs)
+               pixel_slack, args, work, docs, json.loads(by_mode.read_text()))
+
+
+def score_rollouts(rarm: pathlib.Path, model: pathlib.Path, manifest: pathlib.Path, out: pathlib.Path,
+                   options: list) -> list[dict]:
+    """`rarm score` (binary) of every success and failure rollout: task, role, failure mode, reward, progress."""
+    out.mkdir(parents=True, exist_ok=True)
+    episodes = json.loads(manifest.read_text())["episodes"]
+    references = {e["task"]: manifest.parent / e["video"] for e in episodes if e["role"] == "reference"}
+    rows = []
+    for episode in (e for e in episodes if e["role"] != "reference"):
+        steps = out / f"{episode['task']}_{episode['role']}_{episode['seed']}.json"
+        run([rarm, "score", "--reference", references[episode["task"]], "--rollout",
+             manifest.parent / episode["video"], "--model", model, "--mode", "binary", "--out", steps, *options])
+        summary = json.loads(steps.read_text())["summary"]
+        rows.append({"task": episode["task"], "role": episode["role"], "failure_mode": episode["failure_mode"],
+                     "policy": episode["policy"], "reward": summary["total_reward"],
+                     "final_progress": summary["final_progress"]})
+    return rows
+
+
+def failure_mode_table(rows: list[dict]) -> list[str]:
+    """Per task and failure mode: mean binary reward relative to the task's mean success reward."""
+    def mean(values):
+        return sum(values) / len(values) if values else None
+    lines = ["| task | failure mode (policies) | rollouts | reward / success reward ↓ | final progress |",
+             "|---|---|---|---|---|"]
+    by_mode: dict[str, dict[str, list]] = {}  # failure mode → its rollouts, and each task's ratio
+    for task in dict.fromkeys(r["task"] for r in rows):
+        success = mean([r["reward"] for r in rows if r["task"] == task and r["role"] == "success"])
+        failures = [r for r in rows if r["task"] == task and r["role"] == "failure"]
+        for mode in dict.fromkeys(r["failure_mode"] for r in failures):
+            group = [r for r in failures if r["failure_mode"] == mode]
+            relative = mean([r["reward"] for r in group]) / success if success else None
+            entry = by_mode.setdefault(mode, {"rollouts": [], "ratios": []})
+            entry["rollouts"] += group
+            if relative is not None:
+                entry["ratios"].append(relative)
+            policies = ", ".join(dict.fromkeys(r["policy"] for r in group))
+            lines.append(f"| {task} | {mode} ({policies}) | {len(group)} | {fmt(relative)} | "
+                         f"{fmt(mean([r['final_progress'] for r in group]))} |")
+    for mode, entry in by_mode.items():
+        if entry["ratios"]:
+            lines.append(f"| mean over tasks | {mode} | {len(entry['rollouts'])} | {fmt(mean(entry['ratios']))} | "
+                         f"{fmt(mean([r['final_progress'] for r in entry['rollouts']]))} |")
+    return lines
 
 
 # The play clips of tools/retrain_rarm_tiny.sh: (clips, first seed) for training and for choosing slacks.
@@ -219,7 +270,8 @@ def choose_pixel_slack(rarm: pathlib.Path, sim: pathlib.Path, model: pathlib.Pat
 
 
 def write_page(clean: list[dict], adapted: list[dict], perturbed: list[dict], name: str, slack: float, unit: str,
-               pixel_slack: float, args, work: pathlib.Path, docs: pathlib.Path) -> None:
+               pixel_slack: float, args, work: pathlib.Path, docs: pathlib.Path,
+               by_mode: list[dict]) -> None:
     tasks = [r["task"] for r in clean if r["task"] != "mean" and r["comparator"] == name]
     comparators = list(dict.fromkeys(r["comparator"] for r in clean))
     order = [c for c in comparators if c == "pixels"] + [c for c in comparators if c.endswith("untrained")] + [name]
@@ -286,6 +338,11 @@ def write_page(clean: list[dict], adapted: list[dict], perturbed: list[dict], na
         for r in means:
             m = r["modes"]["binary"]["perturbed"][p]
             lines.append(f"| {p} | {r['comparator']} | " + " | ".join(fmt(m.get(k)) for k, _ in METRICS) + " |")
+    lines += ["", f"## Which failures are paid (`{name}`, binary)", "",
+              f"`rarm score` of each rollout with the settings above; a failure's reward over its task's mean "
+              f"success reward (1 = paid like a success). The failure modes are the benchmark's scripted "
+              f"policies (sim/src/policies).", ""]
+    lines += failure_mode_table(by_mode)
     lines += ["", "## Cumulative binary reward, successes vs failures", ""]
     for t in tasks:
         for c in ("pixels", name):

@@ -1,0 +1,30 @@
+# SPDX-License-Identifier: Apache-2.0
+"""tools/reward_quality.py's table of rewards by failure mode, on hand-made rollout rows."""
+from reward_quality import failure_mode_table
+
+
+def row(task, role, reward, mode="none", policy="success", progress=1.0):
+    return {"task": task, "role": role, "failure_mode": mode, "policy": policy, "reward": reward,
+            "final_progress": progress}
+
+
+def test_failures_are_relative_to_their_tasks_mean_success():
+    rows = [row("a", "success", 4.0), row("a", "success", 6.0),
+            row("a", "failure", 5.0, "undo", "open_then_close", 0.5),
+            row("a", "failure", 5.0, "undo", "open_then_close", 0.0),
+            row("a", "failure", 0.0, "stall", "stall_half", 0.2),
+            row("b", "success", 2.0),
+            row("b", "failure", 1.0, "undo", "press_then_leave", 1.0)]
+    lines = failure_mode_table(rows)
+    assert "| a | undo (open_then_close) | 2 | 1.00 | 0.25 |" in lines
+    assert "| a | stall (stall_half) | 1 | 0.00 | 0.20 |" in lines
+    assert "| b | undo (press_then_leave) | 1 | 0.50 | 1.00 |" in lines
+    # The mean of the tasks' ratios (not of the rollouts'); final progress over all its rollouts.
+    assert "| mean over tasks | undo | 3 | 0.75 | 0.50 |" in lines
+    assert "| mean over tasks | stall | 1 | 0.00 | 0.20 |" in lines
+
+
+def test_a_task_whose_successes_earn_nothing_has_no_ratio():
+    lines = failure_mode_table([row("a", "success", 0.0), row("a", "failure", 1.0, "stall", "stall_half")])
+    assert "| a | stall (stall_half) | 1 | — | 1.00 |" in lines
+    assert not any(line.startswith("| mean") for line in lines)
