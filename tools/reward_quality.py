@@ -48,12 +48,17 @@ def model_slack(path: pathlib.Path) -> tuple[float, str]:
     return float(config["gate_slack"]), config["gate_slack_unit"]
 
 
+def episode_path(manifest: pathlib.Path, episode: dict) -> str:
+    """An episode's video file or frame folder, absolute."""
+    return str((manifest.parent / (episode.get("video") or episode["frames_dir"])).resolve())
+
+
 def benchmark_sets(manifest: pathlib.Path) -> dict[str, dict]:
     """task → {"reference": path, "success": [paths], "failure": [paths]} (absolute paths)."""
     data = json.loads(manifest.read_text())
     sets: dict[str, dict] = {}
     for episode in data["episodes"]:
-        path = str((manifest.parent / (episode.get("video") or episode["frames_dir"])).resolve())
+        path = episode_path(manifest, episode)
         entry = sets.setdefault(episode["task"], {"reference": None, "success": [], "failure": []})
         if episode["role"] == "reference":
             entry["reference"] = path
@@ -207,12 +212,12 @@ def score_rollouts(rarm: pathlib.Path, model: pathlib.Path, manifest: pathlib.Pa
     """`rarm score` (binary) of every success and failure rollout: task, role, failure mode, reward, progress."""
     out.mkdir(parents=True, exist_ok=True)
     episodes = json.loads(manifest.read_text())["episodes"]
-    references = {e["task"]: manifest.parent / e["video"] for e in episodes if e["role"] == "reference"}
+    references = {e["task"]: episode_path(manifest, e) for e in episodes if e["role"] == "reference"}
     rows = []
     for episode in (e for e in episodes if e["role"] != "reference"):
         steps = out / f"{episode['task']}_{episode['role']}_{episode['seed']}.json"
         run([rarm, "score", "--reference", references[episode["task"]], "--rollout",
-             manifest.parent / episode["video"], "--model", model, "--mode", "binary", "--out", steps, *options])
+             episode_path(manifest, episode), "--model", model, "--mode", "binary", "--out", steps, *options])
         summary = json.loads(steps.read_text())["summary"]
         rows.append({"task": episode["task"], "role": episode["role"], "failure_mode": episode["failure_mode"],
                      "policy": episode["policy"], "reward": summary["total_reward"],
