@@ -49,6 +49,60 @@ std::vector<int> movable_bodies(const mjModel& model) {
   return bodies;
 }
 
+// Keeps every non-robot joint at the state it had when the hold began: what a still twin's objects do.
+class ObjectHold {
+ public:
+  ObjectHold(const mjModel& model, const mjData& data) {
+    for (int j = 0; j < model.njnt; ++j) {
+      if (is_robot_joint(model, j)) continue;
+      const int qpos = model.jnt_qposadr[j];
+      const int dofs = (j + 1 < model.njnt ? model.jnt_dofadr[j + 1] : model.nv) - model.jnt_dofadr[j];
+      const int coords = (j + 1 < model.njnt ? model.jnt_qposadr[j + 1] : model.nq) - qpos;
+      held_.push_back({qpos, coords, model.jnt_dofadr[j], dofs});
+    }
+    for (const Joint& joint : held_)
+      values_.insert(values_.end(), data.qpos + joint.qpos, data.qpos + joint.qpos + joint.coords);
+  }
+
+  void restore(const mjModel& model, mjData& data) const {
+    size_t next = 0;
+    for (const Joint& joint : held_) {
+      std::copy(values_.begin() + next, values_.begin() + next + joint.coords, data.qpos + joint.qpos);
+      std::fill(data.qvel + joint.dof, data.qvel + joint.dof + joint.dofs, 0.0);
+      next += joint.coords;
+    }
+    mj_forward(&model, &data);
+  }
+
+ private:
+  struct Joint {
+    int qpos, coords, dof, dofs;
+  };
+  std::vector<Joint> held_;
+  std::vector<double> values_;
+};
+
+// Geoms that belong to a movable body or hang below one (a drawer's handle, a door's knob).
+std::vector<int> movable_geoms(const mjModel& model) {
+  const std::vector<int> bodies = movable_bodies(model);
+  std::vector<int> geoms;
+  for (int g = 0; g < model.ngeom; ++g) {
+    for (int b = model.geom_bodyid[g]; b > 0; b = model.body_parentid[b]) {
+      if (std::find(bodies.begin(), bodies.end(), b) != bodies.end()) {
+        geoms.push_back(g);
+        break;
+      }
+    }
+  }
+  return geoms;
+}
+
+double largest_geom_offset(const std::vector<int>& geoms, const mjData& a, const mjData& b) {
+  double largest = 0;
+  for (int g : geoms) largest = std::max(largest, norm(vec3_at(a.geom_xpos + 3 * g) - vec3_at(b.geom_xpos + 3 * g)));
+  return largest;
+}
+
 // Colours and lights drawn per clip; textures keep their pattern but get tinted.
 void randomise_appearance(mjModel& model, Rng& rng) {
   auto tint = [&](float* rgba) {
@@ -104,7 +158,8 @@ RenderOptions random_view(Rng& rng, const PlayOptions& options, std::string& des
 // push somewhere else, the rest free motion; the gripper closes at objects and opens after carrying.
 class PlayScript {
  public:
-  PlayScript(const mjModel& model, Rng& rng) : rng_(rng), objects_(movable_bodies(model)) {}
+  PlayScript(const mjModel& model, Rng& rng, double object_share)
+      : rng_(rng), objects_(movable_bodies(model)), object_share_(object_share) {}
 
   // The next (mocap target, gripper) pair for the current state.
   std::pair<Vec3, double> next(const mjData& data) {
@@ -120,7 +175,7 @@ class PlayScript {
 
  private:
   void plan_more(const mjData& data) {
-    if (!objects_.empty() && rng_.uniform() < 0.6) {
+    if (!objects_.empty() && rng_.uniform() < object_share_) {
       const int body = objects_[static_cast<size_t>(rng_.uniform() * objects_.size())];
       const Vec3 at = vec3_at(data.xpos + 3 * body) + Vec3{rng_.uniform(-0.02, 0.02), rng_.uniform(-0.02, 0.02), 0};
       const Vec3 grasp = clamp_to_workspace(at + Vec3{0, 0, 0.02});
@@ -138,6 +193,7 @@ class PlayScript {
 
   Rng& rng_;
   std::vector<int> objects_;
+  double object_share_;
   std::vector<std::pair<Vec3, double>> plan_;
   int steps_on_waypoint_ = 0;
 };
@@ -153,27 +209,52 @@ bool try_render(const std::filesystem::path& xml, std::uint64_t seed, const Play
   clip.speed = rng.uniform(0.35, 1.0);
   clip.steps_per_frame = rng.uniform() < 0.7 ? 1 : 2;
   const RenderOptions view = random_view(rng, options, clip.camera);
-  const Vec3 start = random_workspace_point(rng);
+  const std::vector<int> objects = movable_bodies(*model);
+  const Vec3 start = options.start_above_object && !objects.empty()
+                         ? clamp_to_workspace(vec3_at(data->xpos + 3 * objects[static_cast<size_t>(
+                                                              rng.uniform() * objects.size())]) +
+                                              Vec3{0, 0, 0.12})
+                         : random_workspace_point(rng);
   for (int i = 0; i < kSettleSteps; ++i) {
     detail::set_mocap_target(*data, start);
     detail::simulate_env_step(*model, *data, -1.0);
   }
 
   Renderer renderer(*model, view);
-  PlayScript script(*model, rng);
+  PlayScript script(*model, rng, options.object_share);
+  // The twin starts from the settled state and then only receives the clip's commands.
+  DataPtr twin;
+  const ObjectHold hold(*model, *data);
+  const std::vector<int> geoms = movable_geoms(*model);
+  if (options.still_twin) {
+    twin = make_data(*model);
+    mj_copyData(twin.get(), model.get(), data.get());
+  }
   clip.frames.clear();
+  clip.twin_frames.clear();
+  clip.object_offset.clear();
   while (static_cast<int>(clip.frames.size()) < options.frames) {
     clip.frames.push_back(renderer.render(*data));
+    if (twin) {
+      clip.twin_frames.push_back(renderer.render(*twin));
+      clip.object_offset.push_back(largest_geom_offset(geoms, *data, *twin));
+    }
     for (int s = 0; s < clip.steps_per_frame; ++s) {
       const auto [target, grip] = script.next(*data);
       const Vec3 mocap = vec3_at(data->mocap_pos);
       const Vec3 to_target = target - mocap;
       const double length = norm(to_target);
       const double step = std::min(length, clip.speed * kActionScale);
-      detail::set_mocap_target(*data, clamp_to_workspace(length > 0 ? mocap + (step / length) * to_target : mocap));
+      const Vec3 command = clamp_to_workspace(length > 0 ? mocap + (step / length) * to_target : mocap);
+      detail::set_mocap_target(*data, command);
       detail::simulate_env_step(*model, *data, grip);
+      if (twin) {
+        detail::set_mocap_target(*twin, command);
+        detail::simulate_env_step(*model, *twin, grip);
+        hold.restore(*model, *twin);
+      }
     }
-    if (detail::saw_bad_numbers(*data)) return false;
+    if (detail::saw_bad_numbers(*data) || (twin && detail::saw_bad_numbers(*twin))) return false;
   }
   return true;
 }

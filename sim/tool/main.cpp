@@ -17,7 +17,10 @@ constexpr const char* kUsage = R"(usage: rarm-sim COMMAND [options]
   benchmark --out DIR          the fixed benchmark set (4 tasks x 21 episodes) and DIR/manifest.json
   play      --out DIR [--clips N (1000)] [--frames F (64)] [--seed S (7000000)] [--jobs J (2)]
                                task-agnostic play clips on non-benchmark scenes, for pretraining:
-                               DIR/play/NNNNN/ (PNG frames) and DIR/manifest.json
+                               DIR/play/NNNNN/ (PNG frames) and DIR/manifest.json; --twins adds
+                               each clip's still twin (DIR/twin/NNNNN/: same arm, objects held);
+                               --object-share P (0.6) of the hand's plans reach for an object,
+                               --start-above-object starts the hand above one
   timing    [--task T] [--frames N (100)] [--runs R (5)]
                                ms per env step and per rendered frame (median)
 

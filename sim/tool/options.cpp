@@ -62,6 +62,21 @@ std::uint64_t Options::get_seed(const std::string& name, std::uint64_t fallback)
   return static_cast<std::uint64_t>(value);
 }
 
+double Options::get_fraction(const std::string& name, double fallback) const {
+  if (!has(name)) return fallback;
+  const std::string text = get(name, "");
+  size_t used = 0;
+  double value = -1;
+  try {
+    value = std::stod(text, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (used != text.size() || !(value >= 0.0 && value <= 1.0))
+    throw UsageError("--" + name + " must be a number from 0 to 1, got '" + text + "'");
+  return value;
+}
+
 std::filesystem::path assets_dir(const Options& options) {
   std::string dir = options.get("assets", "");
   if (dir.empty()) {

@@ -32,6 +32,8 @@ class Options {
   std::string require(const std::string& name) const;
   int get_int(const std::string& name, int fallback) const;
   std::uint64_t get_seed(const std::string& name, std::uint64_t fallback) const;
+  /// A fraction in [0, 1]; anything else is a UsageError.
+  double get_fraction(const std::string& name, double fallback) const;
 
  private:
   std::map<std::string, std::string> values_;

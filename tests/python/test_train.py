@@ -1,7 +1,10 @@
 # SPDX-License-Identifier: Apache-2.0
-"""The training pieces: the clip sampler's roles, augmentation and data-source mixing, and the loss."""
+"""The training pieces: the clip sampler's roles, augmentation and data-source mixing, still twins, the
+video loader and the loss."""
 import dataclasses
+import json
 
+import cv2
 import numpy as np
 import pytest
 import torch
@@ -9,7 +12,9 @@ import torch
 import make_tiny_model
 from rarm_ref.model import RarmModel
 from train.loss import snn_loss, snn_loss_on_clips
-from train.sampler import ANCHOR, DISJOINT, POSITIVE, REVERSED, ClipSampler, SamplerConfig, clip_roles, min_frames
+from train.sampler import (ANCHOR, DISJOINT, POSITIVE, REVERSED, STILL, ClipSampler, SamplerConfig, clip_roles,
+                           min_frames)
+from train.videos import load_videos
 
 CFG = make_tiny_model.TINY
 # No crop, no jitter: clips are the frames themselves, so roles can be checked against frame indices.
@@ -143,3 +148,87 @@ def test_anchors_and_their_positives(region_anchors):
     loss_confused, _ = snn_loss_on_clips(model, x, roles, tau=0.5, region_anchors=region_anchors)
     assert loss_confused.item() == pytest.approx(np.log(3 * np.exp(2.0) + candidates - 3) - np.log(2 * np.exp(2.0)),
                                                  rel=1e-5)
+
+
+def twinned_video(n_frames: int, tag: int, moves_at: int) -> dict:
+    """numbered_video with a still twin (green row tag + 1) whose objects are 0.1 m away from frame `moves_at`."""
+    video = numbered_video(n_frames, tag)
+    video["twin"] = numbered_video(n_frames, tag + 1)["frames"]
+    video["object_offset"] = np.where(np.arange(n_frames) >= moves_at, 0.1, 0.0)
+    return video
+
+
+@pytest.mark.parametrize("bias", [0.0, 1.0])
+def test_still_twin_clips_are_the_anchors_frames_once_objects_differ(bias):
+    cfg = dataclasses.replace(PLAIN, disjoint_negatives=1, still_negatives=1, still_bias=bias)
+    roles = clip_roles(cfg)
+    assert roles.count(STILL) == 1 and len(roles) == len(clip_roles(PLAIN))
+    moves_at = 18
+    sampler = ClipSampler([[twinned_video(30, 1, moves_at), twinned_video(30, 3, moves_at)]], CFG, cfg, seed=5)
+    seen_twin = seen_disjoint = 0
+    anchor_videos = set()
+    for _ in range(40):
+        clips = sampler.batch(1)
+        anchor = frame_numbers(clips[roles.index(ANCHOR)])
+        still = clips[roles.index(STILL)]
+        tag = video_tag(clips[0])  # the clip's video (1 or 3) or its twin (2 or 4)
+        anchor_videos.add(tag)
+        assert all(video_tag(c) == tag for i, c in enumerate(clips) if roles[i] != STILL)
+        if anchor[-1] >= moves_at:  # objects differ at the anchor's last frame: the other one at the same frames
+            assert video_tag(still) == (tag + 1 if tag in (1, 3) else tag - 1) and frame_numbers(still) == anchor
+            seen_twin += 1
+        else:  # no difference to learn from: one more disjoint clip of the video itself
+            assert video_tag(still) == video_tag(clips[0])
+            assert frame_numbers(still)[-1] < anchor[0] or frame_numbers(still)[0] > anchor[-1]
+            seen_disjoint += 1
+    assert anchor_videos == {1, 2, 3, 4}  # a twin is the anchor's video as often as the clip it was made from
+    if bias == 1.0:  # every anchor region starts where the objects already differ
+        assert seen_twin == 40
+    else:
+        assert seen_twin > 0 and seen_disjoint > 0
+
+
+def test_videos_without_twins_fill_the_still_slot_with_a_disjoint_clip():
+    cfg = dataclasses.replace(PLAIN, disjoint_negatives=1, still_negatives=1, still_bias=1.0)
+    roles = clip_roles(cfg)
+    for clips in (ClipSampler([[numbered_video(30, 2)]], CFG, cfg, seed=s).batch(1) for s in range(10)):
+        anchor = frame_numbers(clips[0])
+        still = frame_numbers(clips[roles.index(STILL)])
+        assert video_tag(clips[roles.index(STILL)]) == 2
+        assert still[-1] < anchor[0] or still[0] > anchor[-1]
+
+
+def write_frames(folder, frames):
+    folder.mkdir(parents=True)
+    for i, frame in enumerate(frames):
+        cv2.imwrite(str(folder / f"{i:06d}.png"), cv2.cvtColor(frame, cv2.COLOR_RGB2BGR))
+
+
+def test_loader_reads_twins_and_rejects_a_mismatched_one(tmp_path):
+    video = twinned_video(30, 1, 12)
+    write_frames(tmp_path / "play/00000", video["frames"])
+    write_frames(tmp_path / "twin/00000", video["twin"])
+    entry = {"id": "play/00000", "twin": "twin/00000", "object_offset": video["object_offset"].tolist()}
+    (tmp_path / "manifest.json").write_text(json.dumps([entry]))
+    [loaded] = load_videos(tmp_path, min_frames=10)
+    assert np.array_equal(loaded["frames"], video["frames"]) and np.array_equal(loaded["twin"], video["twin"])
+    assert np.array_equal(loaded["object_offset"], video["object_offset"])
+    entry["object_offset"] = entry["object_offset"][:-1]
+    (tmp_path / "manifest.json").write_text(json.dumps([entry]))
+    with pytest.raises(ValueError, match="play/00000.*twin/00000"):
+        load_videos(tmp_path, min_frames=10)
+
+
+def test_a_still_clip_is_a_negative():
+    cfg = dataclasses.replace(PLAIN, disjoint_negatives=1, still_negatives=1)
+    roles = clip_roles(cfg)
+    n_videos, per_video = 2, len(roles)
+    # Region clips of video i carry one-hot i; its still clip matches the region as well as the positives do.
+    x = torch.zeros(n_videos * per_video, 1, n_videos + n_videos * per_video)
+    for i in range(n_videos):
+        for j, role in enumerate(roles):
+            x[i * per_video + j, 0, i if role in (ANCHOR, POSITIVE, STILL) else n_videos + i * per_video + j] = 1.0
+    model = type("Stub", (), {"comparator": DotComparator()})()
+    loss, accuracy = snn_loss_on_clips(model, x, roles, tau=0.5)
+    candidates = n_videos * per_video - 1
+    assert loss.item() == pytest.approx(np.log(3 * np.exp(2.0) + candidates - 3) - np.log(2 * np.exp(2.0)), rel=1e-5)

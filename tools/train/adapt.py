@@ -84,7 +84,7 @@ def batch_tokens(videos: list[CachedVideo], sampler: ClipSampler, rng: np.random
     """Pooled tokens [V·K, T, G², D] of one clip plan per video, each clip from a random view."""
     clips = []
     for video in videos:
-        indices, _ = sampler.clip_plan(video.frames)
+        indices, _, _ = sampler.clip_plan(video.frames)
         for idx in indices:
             clips.append(video.views[int(rng.integers(len(video.views)))][torch.from_numpy(idx)])
     return torch.stack(clips)

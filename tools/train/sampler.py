@@ -3,7 +3,10 @@
 
 Per video: a contiguous anchor region; the anchor clip and the positives start inside it; negatives are
 (1) clips from a region of the same video disjoint from the anchor region, (2) time-reversed clips from the
-anchor region, (3) every clip of the other videos in the batch (added by the loss, not here).
+anchor region, (3) every clip of the other videos in the batch (added by the loss, not here). Beyond the
+paper, (4) a video rendered with a still twin (`rarm-sim play --twins`: the same arm motion, the objects held)
+can give the twin's clip at the anchor's own frames once the objects differ: the arm matches, the objects do
+not, which only a comparator that looks at the objects can tell apart.
 Augmentation: one random resized crop and one colour jitter per clip, the same for all its frames; one
 horizontal flip decision per video, shared by all its clips.
 """
@@ -22,6 +25,9 @@ class SamplerConfig:
     positives: int = 2
     disjoint_negatives: int = 2
     reversed_negatives: int = 1
+    still_negatives: int = 0         # twin clips at the anchor's frames (a disjoint clip where there is none)
+    still_offset: float = 0.04       # metres an object must be away from its twin at a clip's last frame
+    still_bias: float = 0.75         # chance that a twinned video's anchor region starts where objects differ
     strides: tuple = (1, 2, 3)       # frame stride of a video's clips, drawn per video
     region_clips: int = 3            # anchor region length, in clip starts beyond the first
     crop_scale: tuple = (0.55, 1.0)  # area fraction of the random resized crop
@@ -30,12 +36,12 @@ class SamplerConfig:
 
 
 # Roles of the clips a video contributes, in order.
-ANCHOR, POSITIVE, DISJOINT, REVERSED = 0, 1, 2, 3
+ANCHOR, POSITIVE, DISJOINT, REVERSED, STILL = 0, 1, 2, 3, 4
 
 
 def clip_roles(cfg: SamplerConfig) -> list[int]:
     return ([ANCHOR] + [POSITIVE] * cfg.positives + [DISJOINT] * cfg.disjoint_negatives
-            + [REVERSED] * cfg.reversed_negatives)
+            + [STILL] * cfg.still_negatives + [REVERSED] * cfg.reversed_negatives)
 
 
 def min_frames(model_cfg: ModelConfig, cfg: SamplerConfig) -> int:
@@ -77,14 +83,22 @@ class ClipSampler:
             candidate = source[int(self.rng.integers(len(source)))]
             if all(candidate is not c for c in chosen):
                 chosen.append(candidate)
-        return np.stack([clip for video in chosen for clip in self._video_clips(video["frames"])])
+        return np.stack([clip for video in chosen for clip in self._video_clips(video)])
 
-    def _video_clips(self, frames: np.ndarray) -> list[np.ndarray]:
-        indices, flip = self.clip_plan(frames.shape[0])
-        return [self.augment(frames[idx], flip) for idx in indices]
+    def _video_clips(self, video: dict) -> list[np.ndarray]:
+        frames, twin_frames = video["frames"], video.get("twin")
+        # The comparator is directional and at deployment the rollout that moved nothing is the query: the
+        # twin is the anchor's video half of the time.
+        if twin_frames is not None and self.cfg.still_negatives and self.rng.integers(2):
+            frames, twin_frames = twin_frames, frames
+        indices, flip, from_twin = self.clip_plan(frames.shape[0], video.get("object_offset"))
+        return [self.augment((twin_frames if twin else frames)[idx], flip)
+                for idx, twin in zip(indices, from_twin)]
 
-    def clip_plan(self, n: int) -> tuple[list[np.ndarray], bool]:
-        """Frame indices of one video's clips, in clip_roles order, and its flip decision."""
+    def clip_plan(self, n: int, object_offset: np.ndarray | None = None
+                  ) -> tuple[list[np.ndarray], bool, list[bool]]:
+        """Frame indices of one video's clips, in clip_roles order, its flip decision, and per clip whether
+        it comes from the video's still twin (whose per-frame object offset is `object_offset`)."""
         cfg, T = self.cfg, self.model_cfg.clip_length
         stride = int(self.rng.choice(cfg.strides))
         span = (T - 1) * stride + 1
@@ -94,6 +108,13 @@ class ClipSampler:
         region = span + cfg.region_clips  # frames of the anchor region
         # Anchor regions that leave room for an equally long disjoint region before or after them.
         starts = [s for s in range(n - region + 1) if s >= region or s + 2 * region <= n]
+        twinned = object_offset is not None and cfg.still_negatives > 0
+
+        def differs(last_frame: int) -> bool:
+            return twinned and object_offset[last_frame] >= cfg.still_offset
+
+        if twinned and self.rng.uniform() < cfg.still_bias:
+            starts = [s for s in starts if differs(s + span - 1)] or starts
         start = int(starts[int(self.rng.integers(len(starts)))])
         # A disjoint region: entirely before or after the anchor region, wherever one fits.
         options = []
@@ -111,11 +132,19 @@ class ClipSampler:
         def in_region() -> int:
             return start + int(self.rng.integers(0, cfg.region_clips + 1))
 
-        indices = [clip_at(in_region())]
-        indices += [clip_at(in_region()) for _ in range(cfg.positives)]
-        indices += [clip_at(int(self.rng.integers(lo, hi + 1))) for _ in range(cfg.disjoint_negatives)]
+        def disjoint() -> np.ndarray:
+            return clip_at(int(self.rng.integers(lo, hi + 1)))
+
+        anchor = clip_at(in_region())
+        indices = [anchor] + [clip_at(in_region()) for _ in range(cfg.positives)]
+        indices += [disjoint() for _ in range(cfg.disjoint_negatives)]
+        still = differs(int(anchor[-1]))
+        indices += [anchor.copy() if still else disjoint() for _ in range(cfg.still_negatives)]
         indices += [clip_at(in_region(), reverse=True) for _ in range(cfg.reversed_negatives)]
-        return indices, flip
+        from_twin = [False] * len(indices)
+        first_still = 1 + cfg.positives + cfg.disjoint_negatives
+        from_twin[first_still:first_still + cfg.still_negatives] = [still] * cfg.still_negatives
+        return indices, flip, from_twin
 
     def augment(self, frames: np.ndarray, flip: bool) -> np.ndarray:
         """[T, H, W, 3] uint8 → [T, 3, S, S] normalised, one crop and one jitter for all the frames."""

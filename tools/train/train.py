@@ -127,6 +127,9 @@ def main() -> None:
     parser.add_argument("--warmup", type=int, default=50, help="linear warm-up steps")
     parser.add_argument("--region-anchors", action="store_true",
                         help="every clip of an anchor region is an anchor (3 per video), not only the anchor clip")
+    parser.add_argument("--still-twins", action="store_true",
+                        help="one of the two disjoint negatives becomes the still twin's clip at the anchor's "
+                             "frames, for videos rendered with twins whose objects moved there")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--threads", type=int, default=2)
     parser.add_argument("--save-every", type=int, default=50)
@@ -145,7 +148,8 @@ def main() -> None:
     device = torch.device("cuda" if torch.cuda.is_available() else "cpu")
     args.out.mkdir(parents=True, exist_ok=True)
     data = args.data or [(ROOT.parent / "shared/data/videos", 1.0)]
-    sampler_cfg = SamplerConfig()
+    sampler_cfg = (SamplerConfig(disjoint_negatives=1, still_negatives=1) if args.still_twins
+                   else SamplerConfig())
     cfg = TINY
     sources = [load_videos(folder, min_frames(cfg, sampler_cfg)) for folder, _ in data]
     weights = [weight for _, weight in data]
