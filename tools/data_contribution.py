@@ -4,9 +4,9 @@
 
   /usr/bin/python3 tools/data_contribution.py [--build build] [--steps 350]
 
-Trains rarm-tiny from the same seed for the same number of steps on the shipped mix (the real clips of
-../shared/data/videos at weight 0.3 and the rendered play clips at 0.7), on the play clips alone and on the
-real clips alone; gives each model its own gate slack with `rarm choose-slack` on the held-out play clips;
+Trains rarm-tiny from the same seed for the same number of steps on the previous default's mix (the real
+clips of ../shared/data/videos at weight 0.3 and the rendered play clips at 0.7; the shipped model adds play
+clips with still twins, models/README.md), on the play clips alone and on the real clips alone; gives each model its own gate slack with `rarm choose-slack` on the held-out play clips;
 and scores each on the Meta-World benchmark set with `rarm eval` (binary and ungated rewards, the settings
 of docs/reward-quality.md). The runs are shorter than the shipped model's (models/README.md), so the table
 compares the sources with each other, not with the shipped model. The page names the commit whose training
@@ -27,7 +27,7 @@ from reward_quality import HELDOUT_PLAY, METRICS, TRAINING_PLAY, fmt, render_pla
 
 REAL = ROOT.parent / "shared/data/videos"
 PLAY = ROOT / "runs/play"
-VARIANTS = {"real + play (shipped mix)": [f"{REAL}:0.3", f"{PLAY}:0.7"], "play only": [f"{PLAY}:1"],
+VARIANTS = {"real + play (previous default's mix)": [f"{REAL}:0.3", f"{PLAY}:0.7"], "play only": [f"{PLAY}:1"],
             "real only": [f"{REAL}:1"]}
 MODES = ["binary", "ungated"]
 
