@@ -5,6 +5,7 @@
 #include <array>
 #include <cmath>
 #include <cstdio>
+#include <optional>
 
 #include "rarm/sim/mujoco_env.h"
 #include "rarm/sim/mujoco_support.h"
@@ -224,11 +225,13 @@ bool try_render(const std::filesystem::path& xml, std::uint64_t seed, const Play
   PlayScript script(*model, rng, options.object_share);
   // The twin starts from the settled state and then only receives the clip's commands.
   DataPtr twin;
-  const ObjectHold hold(*model, *data);
-  const std::vector<int> geoms = movable_geoms(*model);
+  std::optional<ObjectHold> hold;
+  std::vector<int> geoms;
   if (options.still_twin) {
     twin = make_data(*model);
     mj_copyData(twin.get(), model.get(), data.get());
+    hold.emplace(*model, *data);
+    geoms = movable_geoms(*model);
   }
   clip.frames.clear();
   clip.twin_frames.clear();
@@ -251,7 +254,7 @@ bool try_render(const std::filesystem::path& xml, std::uint64_t seed, const Play
       if (twin) {
         detail::set_mocap_target(*twin, command);
         detail::simulate_env_step(*model, *twin, grip);
-        hold.restore(*model, *twin);
+        hold->restore(*model, *twin);
       }
     }
     if (detail::saw_bad_numbers(*data) || (twin && detail::saw_bad_numbers(*twin))) return false;
