@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdio>
 #include <optional>
+#include <utility>
 
 #include "rarm/sim/mujoco_env.h"
 #include "rarm/sim/mujoco_support.h"
@@ -83,9 +84,8 @@ class ObjectHold {
   std::vector<double> values_;
 };
 
-// Geoms that belong to a movable body or hang below one (a drawer's handle, a door's knob).
-std::vector<int> movable_geoms(const mjModel& model) {
-  const std::vector<int> bodies = movable_bodies(model);
+// Geoms that belong to one of `bodies` or hang below one (a drawer's handle, a door's knob).
+std::vector<int> geoms_of(const mjModel& model, const std::vector<int>& bodies) {
   std::vector<int> geoms;
   for (int g = 0; g < model.ngeom; ++g) {
     for (int b = model.geom_bodyid[g]; b > 0; b = model.body_parentid[b]) {
@@ -159,8 +159,8 @@ RenderOptions random_view(Rng& rng, const PlayOptions& options, std::string& des
 // push somewhere else, the rest free motion; the gripper closes at objects and opens after carrying.
 class PlayScript {
  public:
-  PlayScript(const mjModel& model, Rng& rng, double object_share)
-      : rng_(rng), objects_(movable_bodies(model)), object_share_(object_share) {}
+  PlayScript(Rng& rng, std::vector<int> objects, double object_share)
+      : rng_(rng), objects_(std::move(objects)), object_share_(object_share) {}
 
   // The next (mocap target, gripper) pair for the current state.
   std::pair<Vec3, double> next(const mjData& data) {
@@ -222,7 +222,7 @@ bool try_render(const std::filesystem::path& xml, std::uint64_t seed, const Play
   }
 
   Renderer renderer(*model, view);
-  PlayScript script(*model, rng, options.object_share);
+  PlayScript script(rng, objects, options.object_share);
   // The twin starts from the settled state and then only receives the clip's commands.
   DataPtr twin;
   std::optional<ObjectHold> hold;
@@ -231,7 +231,7 @@ bool try_render(const std::filesystem::path& xml, std::uint64_t seed, const Play
     twin = make_data(*model);
     mj_copyData(twin.get(), model.get(), data.get());
     hold.emplace(*model, *data);
-    geoms = movable_geoms(*model);
+    geoms = geoms_of(*model, objects);
   }
   clip.frames.clear();
   clip.twin_frames.clear();

@@ -1,6 +1,7 @@
 # SPDX-License-Identifier: Apache-2.0
 """tools/still_twin_probe.py: which clips it probes and how it sums rewards, on hand-made reports."""
 import json
+import math
 
 import pytest
 
@@ -20,7 +21,7 @@ def test_rewards_are_summed_over_clips_before_the_ratio():
     summary = summarise(reports)
     assert summary["m"]["binary"]["ratio"] == pytest.approx(10.0 / 40.0)  # not the mean of 1.0 and 0.0
     assert summary["m"]["binary"]["twin_progress"] == pytest.approx(0.3)
-    assert summary["pixels"]["binary"]["ratio"] != summary["pixels"]["binary"]["ratio"]  # nan: nothing paid
+    assert math.isnan(summary["pixels"]["binary"]["ratio"])  # nothing paid to the clip: no ratio
 
 
 def test_only_clips_whose_objects_end_apart_are_probed(tmp_path):

@@ -20,3 +20,12 @@ rarm_add_sim_test(test_sim_env)
 rarm_add_sim_test(test_sim_render)
 rarm_add_sim_test(test_sim_policies)
 rarm_add_sim_test(test_sim_play)
+
+# rarm-sim's own argument checks (no simulation): a fraction outside [0, 1] is refused with its name.
+foreach(bad 1.5 -0.1 half)
+  add_test(NAME RarmSim.PlayRejectsObjectShare_${bad}
+           COMMAND rarm_sim_tool play --assets ${PROJECT_SOURCE_DIR} --out ${CMAKE_CURRENT_BINARY_DIR}/tmp/bad
+                   --object-share ${bad})
+  set_tests_properties(RarmSim.PlayRejectsObjectShare_${bad} PROPERTIES LABELS sim
+                       PASS_REGULAR_EXPRESSION "--object-share must be a number from 0 to 1, got '${bad}'")
+endforeach()

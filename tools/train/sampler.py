@@ -141,10 +141,7 @@ class ClipSampler:
         still = differs(int(anchor[-1]))
         indices += [anchor.copy() if still else disjoint() for _ in range(cfg.still_negatives)]
         indices += [clip_at(in_region(), reverse=True) for _ in range(cfg.reversed_negatives)]
-        from_twin = [False] * len(indices)
-        first_still = 1 + cfg.positives + cfg.disjoint_negatives
-        from_twin[first_still:first_still + cfg.still_negatives] = [still] * cfg.still_negatives
-        return indices, flip, from_twin
+        return indices, flip, [still and role == STILL for role in clip_roles(cfg)]
 
     def augment(self, frames: np.ndarray, flip: bool) -> np.ndarray:
         """[T, H, W, 3] uint8 → [T, 3, S, S] normalised, one crop and one jitter for all the frames."""
