@@ -12,6 +12,7 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
+from . import precision
 from .config import ModelConfig
 
 
@@ -71,12 +72,19 @@ def attention(q, k, v, heads: int, q_rope=None, k_rope=None):
         q = apply_rope(q, *(t.to(q.dtype) for t in q_rope))
     if k_rope is not None:
         k = apply_rope(k, *(t.to(k.dtype) for t in k_rope))
-    weights = torch.softmax((q @ k.transpose(-1, -2)) * dh ** -0.5, dim=-1)
-    return (weights @ v).transpose(1, 2).reshape(B, Nq, Cq)
+    weights = torch.softmax(precision.matmul(q, k.transpose(-1, -2)) * dh ** -0.5, dim=-1)
+    return precision.matmul(weights, v).transpose(1, 2).reshape(B, Nq, Cq)
 
 
-class LoRALinear(nn.Linear):
-    """nn.Linear plus an optional low-rank update (alpha/rank)·B·A, kept separate (the runtime merges it)."""
+class Linear(nn.Linear):
+    """nn.Linear whose product follows precision.products."""
+
+    def forward(self, x):
+        return precision.linear(x, self.weight, self.bias)
+
+
+class LoRALinear(Linear):
+    """Linear plus an optional low-rank update (alpha/rank)·B·A, kept separate (the runtime merges it)."""
 
     def __init__(self, in_dim, out_dim, bias=True, rank=0, alpha=0.0):
         super().__init__(in_dim, out_dim, bias=bias)
@@ -105,8 +113,8 @@ class LayerScale(nn.Module):
 class Mlp(nn.Module):
     def __init__(self, dim, hidden):
         super().__init__()
-        self.up_proj = nn.Linear(dim, hidden)
-        self.down_proj = nn.Linear(hidden, dim)
+        self.up_proj = Linear(dim, hidden)
+        self.down_proj = Linear(hidden, dim)
 
     def forward(self, x):
         return self.down_proj(F.gelu(self.up_proj(x)))
@@ -159,7 +167,8 @@ class Embeddings(nn.Module):
         self.patch_embeddings = nn.Conv2d(3, D, kernel_size=cfg.patch_size, stride=cfg.patch_size)
 
     def forward(self, pixels):
-        patches = self.patch_embeddings(pixels).flatten(2).transpose(1, 2)  # [B, HW, D], row-major
+        # [B, HW, D], row-major
+        patches = precision.conv2d(pixels, self.patch_embeddings).flatten(2).transpose(1, 2)
         prefix = [self.cls_token.expand(pixels.shape[0], -1, -1)]
         if hasattr(self, "register_tokens"):
             prefix.append(self.register_tokens.expand(pixels.shape[0], -1, -1))
@@ -203,11 +212,11 @@ class ClipEncoder(nn.Module):
         super().__init__()
         C, eps = cfg.temporal_dim, cfg.layer_norm_eps
         self.heads = cfg.temporal_heads
-        self.in_proj = nn.Linear(cfg.encoder_dim, C)
+        self.in_proj = Linear(cfg.encoder_dim, C)
         self.norm1 = nn.LayerNorm(C, eps=eps)
         self.attn = nn.Module()
         for proj in ("q_proj", "k_proj", "v_proj", "o_proj"):
-            setattr(self.attn, proj, nn.Linear(C, C))
+            setattr(self.attn, proj, Linear(C, C))
         self.norm2 = nn.LayerNorm(C, eps=eps)
         self.mlp = Mlp(C, cfg.temporal_mlp_dim)
         self.norm_out = nn.LayerNorm(C, eps=eps)
@@ -236,11 +245,11 @@ class Comparator(nn.Module):
         self.heads = cfg.comparator_heads
         self.norm_q = nn.LayerNorm(C, eps=eps)
         self.norm_kv = nn.LayerNorm(C, eps=eps)
-        self.q_proj, self.k_proj = nn.Linear(C, C), nn.Linear(C, C)
-        self.v_proj, self.o_proj = nn.Linear(C, C), nn.Linear(C, C)
+        self.q_proj, self.k_proj = Linear(C, C), Linear(C, C)
+        self.v_proj, self.o_proj = Linear(C, C), Linear(C, C)
         self.norm_z = nn.LayerNorm(C, eps=eps)
-        self.down_proj = nn.Linear(C, c)
-        self.head = nn.Linear(c, 1)
+        self.down_proj = Linear(C, c)
+        self.head = Linear(c, 1)
         cos, sin = temporal_rope_tables(C // cfg.comparator_heads, cfg.clip_length, cfg.pool_grid ** 2,
                                         cfg.temporal_rope_base)
         self.register_buffer("rope_cos", cos, persistent=False)
@@ -284,11 +293,12 @@ class Comparator(nn.Module):
         dh = C // h
         qh = q.reshape(A * n, h, dh).transpose(0, 1)                     # [h, A·n, dh]
         kh = k.reshape(N * n, h, dh).permute(1, 2, 0)                    # [h, dh, N·n]
-        weights = torch.softmax((qh @ kh).view(h, A, n, N, n) * dh ** -0.5, dim=-1)
+        weights = torch.softmax(precision.matmul(qh, kh).view(h, A, n, N, n) * dh ** -0.5, dim=-1)
         vh = v.reshape(N, n, h, dh).permute(0, 2, 1, 3)                  # [N, h, n, dh]
-        folded = vh @ self.o_proj.weight.view(C, h, dh).permute(1, 2, 0)  # [N, h, n, C]: v_h · W_o,hᵀ
+        # [N, h, n, C]: v_h · W_o,hᵀ
+        folded = precision.matmul(vh, self.o_proj.weight.view(C, h, dh).permute(1, 2, 0))
         weights = weights.permute(3, 1, 2, 0, 4).reshape(N, A * n, h * n)  # [N, A·n, h·n]
-        attended = (weights @ folded.reshape(N, h * n, C)).view(N, A, n, C).transpose(0, 1)
+        attended = precision.matmul(weights, folded.reshape(N, h * n, C)).view(N, A, n, C).transpose(0, 1)
         z = x[:, None] + attended + self.o_proj.bias
         u_mean = F.gelu(self.down_proj(self.norm_z(z))).mean(dim=2)
         return self.head(u_mean).squeeze(-1)

@@ -27,7 +27,7 @@ import torch
 
 TOOLS = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(TOOLS))
-from rarm_ref import checkpoint  # noqa: E402
+from rarm_ref import checkpoint, precision  # noqa: E402
 from rarm_ref.config import ModelConfig  # noqa: E402
 from rarm_ref.model import RarmModel  # noqa: E402
 from train.loss import snn_loss  # noqa: E402
@@ -132,6 +132,9 @@ def main() -> None:
                              "frames, for videos rendered with twins whose objects moved there")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--threads", type=int, default=2)
+    parser.add_argument("--precision", choices=("auto", "f32", "bf16"), default="auto",
+                        help="arithmetic of the matrix products: bf16 operands with float32 accumulation, or "
+                             "f32; auto: bf16 on CUDA and on CPUs with native bfloat16 (AVX512-BF16, AMX)")
     parser.add_argument("--save-every", type=int, default=50)
     parser.add_argument("--resume", action="store_true")
     parser.add_argument("--export-untrained", type=pathlib.Path, metavar="PATH",
@@ -146,6 +149,7 @@ def main() -> None:
         parser.error("--out is required (except with --export-untrained)")
     torch.set_num_threads(args.threads)
     device = torch.device("cuda" if torch.cuda.is_available() else "cpu")
+    product_dtype = precision.training_dtype(args.precision, device)
     args.out.mkdir(parents=True, exist_ok=True)
     data = args.data or [(ROOT.parent / "shared/data/videos", 1.0)]
     sampler_cfg = (SamplerConfig(disjoint_negatives=1, still_negatives=1) if args.still_twins
@@ -175,13 +179,13 @@ def main() -> None:
         "args": {k: str(v) for k, v in vars(args).items()},
         "data": [{"folder": str(folder), "weight": weight, "videos": [v["id"] for v in videos]}
                  for (folder, weight), videos in zip(data, sources)],
-        "device": str(device)}, indent=2))
+        "device": str(device), "products": str(product_dtype or torch.float32)}, indent=2))
 
     stream = torch.utils.data.DataLoader(BatchStream(sources, weights, cfg, sampler_cfg, args.batch_videos,
                                                      args.seed * 1000 + state["step"]),
                                          batch_size=None, num_workers=1, prefetch_factor=4)
     print(f"{' + '.join(str(len(s)) for s in sources)} videos, {len(roles) * args.batch_videos} clips per "
-          f"step, device {device}", file=sys.stderr)
+          f"step, device {device}, products in {product_dtype or torch.float32}", file=sys.stderr)
 
     def save():
         torch.save({"model": model.state_dict(), "optimiser": optimiser.state_dict(), "state": state,
@@ -210,8 +214,8 @@ def main() -> None:
         lr = learning_rate(state["step"], total, args.lr, args.warmup)
         for group in optimiser.param_groups:
             group["lr"] = lr
-        loss, accuracy = snn_loss(model, clips.to(device), roles,
-                                  region_anchors=args.region_anchors)
+        with precision.products(product_dtype):
+            loss, accuracy = snn_loss(model, clips.to(device), roles, region_anchors=args.region_anchors)
         optimiser.zero_grad(set_to_none=True)
         loss.backward()
         torch.nn.utils.clip_grad_norm_(model.parameters(), 1.0)
