@@ -48,6 +48,7 @@ def matmul(a: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
 
 
 def conv2d(x: torch.Tensor, conv: torch.nn.Conv2d) -> torch.Tensor:
+    """`conv(x)` for a convolution without dilation or groups (the patch embedding)."""
     if _product_dtype is None:
         return conv(x)
     return F.conv2d(*_lowered(x, conv.weight, conv.bias), conv.stride, conv.padding).to(x.dtype)
