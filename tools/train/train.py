@@ -132,9 +132,11 @@ def main() -> None:
                              "frames, for videos rendered with twins whose objects moved there")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--threads", type=int, default=2)
-    parser.add_argument("--precision", choices=("auto", "f32", "bf16"), default="auto",
-                        help="arithmetic of the matrix products: bf16 operands with float32 accumulation, or "
-                             "f32; auto: bf16 on CUDA and on CPUs with native bfloat16 (AVX512-BF16, AMX)")
+    parser.add_argument("--precision", choices=("f32", "bf16", "auto"), default="f32",
+                        help="arithmetic of the matrix products: f32 (the shipped model's recipe), or bf16 "
+                             "operands with float32 accumulation (faster; see models/README.md for how its "
+                             "one full run scored); auto: bf16 on CUDA and on CPUs with native bfloat16 "
+                             "(AVX512-BF16, AMX), else f32")
     parser.add_argument("--save-every", type=int, default=50)
     parser.add_argument("--resume", action="store_true")
     parser.add_argument("--export-untrained", type=pathlib.Path, metavar="PATH",
