@@ -6,9 +6,10 @@
 
 Trains rarm-tiny from the same seed for the same number of steps on the previous default's mix (the real
 clips of ../shared/data/videos at weight 0.3 and the rendered play clips at 0.7; the shipped model adds play
-clips with still twins, models/README.md), on the play clips alone and on the real clips alone; gives each model its own gate slack with `rarm choose-slack` on the held-out play clips;
-and scores each on the Meta-World benchmark set with `rarm eval` (binary and ungated rewards, the settings
-of docs/reward-quality.md). The runs are shorter than the shipped model's (models/README.md), so the table
+clips with still twins, models/README.md), on the play clips alone and on the real clips alone; gives each
+model its own gate slack with `rarm choose-slack` on the held-out play clips; and scores each on the
+Meta-World benchmark set with `rarm eval` (binary and ungated rewards, the settings of
+docs/reward-quality.md). The runs are shorter than the shipped model's (models/README.md), so the table
 compares the sources with each other, not with the shipped model. The page names the commit whose training
 code made the models. Outputs under runs/data-contribution/.
 """

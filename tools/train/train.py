@@ -152,6 +152,7 @@ def main() -> None:
     torch.set_num_threads(args.threads)
     device = torch.device("cuda" if torch.cuda.is_available() else "cpu")
     product_dtype = precision.training_dtype(args.precision, device)
+    products_in = str(product_dtype or torch.float32)  # None: the inputs' own dtype, float32 here
     args.out.mkdir(parents=True, exist_ok=True)
     data = args.data or [(ROOT.parent / "shared/data/videos", 1.0)]
     sampler_cfg = (SamplerConfig(disjoint_negatives=1, still_negatives=1) if args.still_twins
@@ -181,13 +182,13 @@ def main() -> None:
         "args": {k: str(v) for k, v in vars(args).items()},
         "data": [{"folder": str(folder), "weight": weight, "videos": [v["id"] for v in videos]}
                  for (folder, weight), videos in zip(data, sources)],
-        "device": str(device), "products": str(product_dtype or torch.float32)}, indent=2))
+        "device": str(device), "products": products_in}, indent=2))
 
     stream = torch.utils.data.DataLoader(BatchStream(sources, weights, cfg, sampler_cfg, args.batch_videos,
                                                      args.seed * 1000 + state["step"]),
                                          batch_size=None, num_workers=1, prefetch_factor=4)
     print(f"{' + '.join(str(len(s)) for s in sources)} videos, {len(roles) * args.batch_videos} clips per "
-          f"step, device {device}, products in {product_dtype or torch.float32}", file=sys.stderr)
+          f"step, device {device}, products in {products_in}", file=sys.stderr)
 
     def save():
         torch.save({"model": model.state_dict(), "optimiser": optimiser.state_dict(), "state": state,
