@@ -95,6 +95,7 @@ nlohmann::json measure_rarm(const std::string& path, const LatencyPlan& plan) {
     Mat pooled, clip_tokens;
     QueryClip query;
     std::vector<float> row;
+    std::vector<PairScratch> pair_scratch;
     std::vector<const Mat*> clip;
     for (const Mat& e : earlier) clip.push_back(&e);
     clip.push_back(&pooled);
@@ -102,7 +103,7 @@ nlohmann::json measure_rarm(const std::string& path, const LatencyPlan& plan) {
       m.encoder.encode_pooled(&batch[0], 1, &pooled, pool);
       m.clip_encoder.encode(clip, pool, clip_tokens);
       m.comparator.query(clip_tokens, pool, query);
-      m.comparator.score_all(query, refs, pool, row);
+      m.comparator.score_all(query, refs, pool, row, pair_scratch);
       Step step;
       gate.score(row.data(), step);
     });

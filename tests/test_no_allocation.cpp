@@ -2,7 +2,9 @@
 // After a warm-up, RewardSession::push allocates nothing: every malloc-family call of the process (all
 // threads, operator new included) is counted while a session steps through frames. The frames have the
 // model's input size: resizing other sizes goes through OpenCV's cv::resize, which builds its
-// interpolation tables on the heap at every call.
+// interpolation tables on the heap at every call. The pool's workers never allocate at all: which tasks
+// a worker takes depends on timing, so an allocation made on a worker's first task of some kind would
+// fall inside or outside any warm-up by chance.
 #include <malloc.h>
 
 #include <atomic>
@@ -16,7 +18,14 @@
 
 namespace {
 std::atomic<long> g_allocations{0};
+std::atomic<long> g_worker_allocations{0};
+thread_local bool t_is_test_thread = false;  // set by the tests; false on the pool's workers
+
+void count_allocation() {
+  g_allocations.fetch_add(1, std::memory_order_relaxed);
+  if (!t_is_test_thread) g_worker_allocations.fetch_add(1, std::memory_order_relaxed);
 }
+}  // namespace
 
 
 // glibc's own entry points, under the names it exports for exactly this kind of wrapper.
@@ -27,19 +36,19 @@ void* __libc_realloc(void*, size_t);
 void* __libc_memalign(size_t, size_t);
 
 void* malloc(size_t size) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
+  count_allocation();
   return __libc_malloc(size);
 }
 void* calloc(size_t count, size_t size) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
+  count_allocation();
   return __libc_calloc(count, size);
 }
 void* realloc(void* p, size_t size) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
+  count_allocation();
   return __libc_realloc(p, size);
 }
 void* memalign(size_t alignment, size_t size) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
+  count_allocation();
   return __libc_memalign(alignment, size);
 }
 void* aligned_alloc(size_t alignment, size_t size) { return memalign(alignment, size); }
@@ -65,7 +74,13 @@ std::vector<std::vector<uint8_t>> noise_frames(int count, int size) {
   return frames;
 }
 
-long allocations_while_stepping(Precision precision, int threads, int score_every) {
+struct Allocations {
+  long while_stepping = 0;  // by any thread, during the pushes after the warm-up
+  long on_workers = 0;      // by the pool's workers, from the session's start to its end
+};
+
+Allocations count_while_stepping(Precision precision, int threads, int score_every) {
+  t_is_test_thread = true;
   LoadOptions load;
   load.precision = precision;
   const auto model = Model::load(kTinyModel, load);
@@ -77,14 +92,23 @@ long allocations_while_stepping(Precision precision, int threads, int score_ever
   SessionOptions options;
   options.n_threads = threads;
   options.score_every = score_every;
-  RewardSession session(reference, options);
-  for (int t = 0; t < 20; ++t) session.push(views[t]);  // warm-up: every buffer reaches its size
-  const long before = g_allocations.load();
-  int scored = 0;
-  for (int t = 20; t < 40; ++t) scored += session.push(views[t]).scored;
-  const long after = g_allocations.load();
-  EXPECT_GT(scored, 0);
-  return after - before;
+  Allocations counted;
+  const long workers_before = g_worker_allocations.load();
+  {
+    RewardSession session(reference, options);
+    for (int t = 0; t < 20; ++t) session.push(views[t]);  // warm-up: every buffer reaches its size
+    const long before = g_allocations.load();
+    int scored = 0;
+    for (int t = 20; t < 40; ++t) scored += session.push(views[t]).scored;
+    counted.while_stepping = g_allocations.load() - before;
+    EXPECT_GT(scored, 0);
+  }
+  counted.on_workers = g_worker_allocations.load() - workers_before;
+  return counted;
+}
+
+long allocations_while_stepping(Precision precision, int threads, int score_every) {
+  return count_while_stepping(precision, threads, score_every).while_stepping;
 }
 
 TEST(NoAllocation, CounterSeesAllocations) {
@@ -99,6 +123,13 @@ TEST(NoAllocation, PushAllocatesNothingAfterWarmUp) {
   EXPECT_EQ(allocations_while_stepping(Precision::kF32, 1, 1), 0);
   EXPECT_EQ(allocations_while_stepping(Precision::kF32, 2, 1), 0);
   EXPECT_EQ(allocations_while_stepping(Precision::kF32, 2, 3), 0);
+}
+
+TEST(NoAllocation, PoolWorkersNeverAllocate) {
+  for (int score_every : {1, 3}) {
+    EXPECT_EQ(count_while_stepping(Precision::kF32, 2, score_every).on_workers, 0) << "score_every " << score_every;
+    EXPECT_EQ(count_while_stepping(Precision::kF32, 3, score_every).on_workers, 0) << "score_every " << score_every;
+  }
 }
 
 TEST(NoAllocation, Bf16PushAllocatesNothingAfterWarmUp) {

@@ -40,6 +40,37 @@ TEST(ThreadPool, NestedCallsRunSerially) {
   EXPECT_EQ(count.load(), 20);
 }
 
+TEST(ThreadPool, SlotsAreInRangeAndNeverShared) {
+  for (int threads : {1, 2, 3}) {
+    ThreadPool pool(threads);
+    std::vector<std::atomic<int>> running(static_cast<size_t>(threads));
+    std::atomic<int> out_of_range{0}, shared{0}, tasks{0};
+    pool.parallel_for_slots(2000, [&](int64_t, int slot) {
+      if (slot < 0 || slot >= threads) {
+        out_of_range++;
+        return;
+      }
+      if (running[slot].fetch_add(1) != 0) shared++;
+      for (volatile int spin = 0; spin < 200; spin = spin + 1) {
+      }
+      running[slot].fetch_sub(1);
+      tasks++;
+    });
+    EXPECT_EQ(out_of_range.load(), 0) << threads << " threads";
+    EXPECT_EQ(shared.load(), 0) << threads << " threads";
+    EXPECT_EQ(tasks.load(), 2000) << threads << " threads";
+  }
+}
+
+TEST(ThreadPool, NestedCallsRunInSlotZero) {
+  ThreadPool pool(2);
+  std::atomic<int> inner_slots_not_zero{0};
+  pool.parallel_for(4, [&](int64_t) {
+    pool.parallel_for_slots(5, [&](int64_t, int slot) { inner_slots_not_zero += slot != 0; });
+  });
+  EXPECT_EQ(inner_slots_not_zero.load(), 0);
+}
+
 TEST(ThreadPool, RejectsZeroThreads) {
   try {
     ThreadPool pool(0);

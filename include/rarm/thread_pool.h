@@ -28,14 +28,24 @@ class ThreadPool {
   /// allocates nothing.
   template <typename Task>
   void parallel_for(int64_t n, const Task& task) {
-    run(n, TaskRef{&task, [](const void* t, int64_t i) { (*static_cast<const Task*>(t))(i); }});
+    run(n, TaskRef{&task, [](const void* t, int64_t i, int) { (*static_cast<const Task*>(t))(i); }});
+  }
+
+  /// parallel_for whose `task(i, slot)` also learns which of the call's threads runs it: slot is in
+  /// [0, size()), and two tasks of one call with the same slot never run at the same time (a call from
+  /// inside a task runs serially, all in slot 0). A caller that gives every slot its own scratch, sized
+  /// before the call, lets the tasks work without locks, and without the first-use allocations of
+  /// thread-local scratch, whose timing depends on which threads took tasks.
+  template <typename Task>
+  void parallel_for_slots(int64_t n, const Task& task) {
+    run(n, TaskRef{&task, [](const void* t, int64_t i, int slot) { (*static_cast<const Task*>(t))(i, slot); }});
   }
 
  private:
   struct TaskRef {
     const void* object;
-    void (*call)(const void*, int64_t);
-    void operator()(int64_t i) const { call(object, i); }
+    void (*call)(const void*, int64_t, int);
+    void operator()(int64_t i, int slot) const { call(object, i, slot); }
   };
   void run(int64_t n, TaskRef task);
 

@@ -102,13 +102,17 @@ void Comparator::attend(const QueryClip& query, const ReferenceClip& ref, float*
   kernel.add_scaled(args.n_q, C, z_rows, C, query.x.data(), query.x.cols(), nullptr);
 }
 
+void Comparator::size_scratch(const QueryClip& query, PairScratch& scratch) const {
+  const int64_t rows = kPairBlock * query.q.rows();
+  scratch.z.resize(rows, config_.temporal_dim);
+  scratch.h.resize(rows, config_.temporal_dim);
+  scratch.u.resize(rows, config_.comparator_proj_dim);
+}
+
 void Comparator::score_block(const QueryClip& query, const ReferenceClip* const* refs, int64_t pairs, float* scores,
-                             PairTrace* trace) const {
+                             PairScratch& scratch, PairTrace* trace) const {
   const int64_t n = query.q.rows(), C = config_.temporal_dim, c = config_.comparator_proj_dim;
-  thread_local Mat z, h, u;  // the running thread's own, sized once
-  z.resize(kPairBlock * n, C);
-  h.resize(kPairBlock * n, C);
-  u.resize(kPairBlock * n, c);
+  Mat &z = scratch.z, &h = scratch.h, &u = scratch.u;
   for (int64_t j = 0; j < pairs; ++j) {
     attend(query, *refs[j], z.row(j * n).data());
     layer_norm_rows(z, j * n, n, weights_.norm_z, h);
@@ -124,8 +128,10 @@ void Comparator::score_block(const QueryClip& query, const ReferenceClip* const*
 
 float Comparator::score(const QueryClip& query, const ReferenceClip& ref, PairTrace* trace) const {
   const ReferenceClip* refs[] = {&ref};
+  PairScratch scratch;
+  size_scratch(query, scratch);
   float g = 0.0f;
-  score_block(query, refs, 1, &g, trace);
+  score_block(query, refs, 1, &g, scratch, trace);
   return g;
 }
 
@@ -133,20 +139,24 @@ std::vector<float> Comparator::score_all(const QueryClip& query,
                                          const std::vector<const ReferenceClip*>& refs,
                                          ThreadPool& pool) const {
   std::vector<float> scores;
-  score_all(query, refs, pool, scores);
+  std::vector<PairScratch> scratch;
+  score_all(query, refs, pool, scores, scratch);
   return scores;
 }
 
 void Comparator::score_all(const QueryClip& query, const std::vector<const ReferenceClip*>& refs,
-                           ThreadPool& pool, std::vector<float>& scores) const {
+                           ThreadPool& pool, std::vector<float>& scores,
+                           std::vector<PairScratch>& scratch) const {
   const int64_t M = static_cast<int64_t>(refs.size());
   scores.resize(M);
+  scratch.resize(static_cast<size_t>(pool.size()));
+  for (PairScratch& s : scratch) size_scratch(query, s);
   // Blocks of pairs run start to end in one task, so their intermediates (kPairBlock·n rows) stay in cache:
   // staged over all M pairs at once, the step moved ~60 MB through memory and ran at memory speed.
   // Every pair is computed the same way whatever its block, so each score equals score() of its pair.
-  pool.parallel_for((M + kPairBlock - 1) / kPairBlock, [&](int64_t block) {
+  pool.parallel_for_slots((M + kPairBlock - 1) / kPairBlock, [&](int64_t block, int slot) {
     const int64_t j0 = block * kPairBlock;
-    score_block(query, refs.data() + j0, std::min(kPairBlock, M - j0), scores.data() + j0, nullptr);
+    score_block(query, refs.data() + j0, std::min(kPairBlock, M - j0), scores.data() + j0, scratch[slot], nullptr);
   });
 }
 

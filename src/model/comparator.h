@@ -27,6 +27,12 @@ struct ReferenceClip {
   std::vector<uint16_t> k_bf16, folded_bf16;
 };
 
+/// What one thread of score_all works in: a block of pairs' intermediates. The caller keeps one per pool
+/// slot, so that score_all sizes them on the calling thread and a later call allocates nothing.
+struct PairScratch {
+  Mat z, h, u;
+};
+
 /// Intermediate values of one pair, for tests and debugging.
 struct PairTrace {
   Mat z;       // [n, C] after the residual
@@ -46,10 +52,10 @@ class Comparator {
   /// g(query, refs[j]) for every j in one batch, blocks of pairs spread over the pool.
   std::vector<float> score_all(const QueryClip& query, const std::vector<const ReferenceClip*>& refs,
                                ThreadPool& pool) const;
-  /// The same into `scores` (resized to refs.size()). Allocates nothing once `scores` and this thread's
-  /// scratch have the sizes of an earlier call with as many references.
+  /// The same into `scores` (resized to refs.size()), working in `scratch` (resized to pool.size()).
+  /// Allocates nothing once both have the sizes of an earlier call with as many references and this pool.
   void score_all(const QueryClip& query, const std::vector<const ReferenceClip*>& refs, ThreadPool& pool,
-                 std::vector<float>& scores) const;
+                 std::vector<float>& scores, std::vector<PairScratch>& scratch) const;
 
  private:
   const ModelConfig& config_;
@@ -62,9 +68,11 @@ class Comparator {
   static constexpr int64_t kPairBlock = 4;
   // z = x + o_proj(attention of every query row to `ref`), into z_rows [n, C].
   void attend(const QueryClip& query, const ReferenceClip& ref, float* z_rows) const;
+  // Sizes `scratch` for blocks of kPairBlock pairs with `query`.
+  void size_scratch(const QueryClip& query, PairScratch& scratch) const;
   // Scores of `pairs` consecutive references into scores[0, pairs), each pair start to end on this thread.
   void score_block(const QueryClip& query, const ReferenceClip* const* refs, int64_t pairs, float* scores,
-                   PairTrace* trace) const;
+                   PairScratch& scratch, PairTrace* trace) const;
   // The head on rows [first, first + rows) of GELU(down(LN(z))): the pair's score.
   float head(const Mat& u, int64_t first, int64_t rows) const;
 };

@@ -93,8 +93,10 @@ std::shared_ptr<const Reference> Reference::from_frames(std::shared_ptr<const Mo
   for (const ReferenceClip& r : impl->clips) refs.push_back(&r);
   const int M = static_cast<int>(clips);
   impl->self_scores.reserve(static_cast<size_t>(M) * M);
+  std::vector<float> row;
+  std::vector<PairScratch> scratch;
   for (int i = 0; i < M; ++i) {
-    const std::vector<float> row = m.comparator.score_all(queries[i], refs, pool);
+    m.comparator.score_all(queries[i], refs, pool, row, scratch);
     impl->self_scores.insert(impl->self_scores.end(), row.begin(), row.end());
     report(static_cast<int64_t>(frames.size()) + i + 1);
   }

@@ -33,6 +33,7 @@ struct RewardSession::State {
   QueryClip query;
   std::vector<const ReferenceClip*> refs;
   std::vector<float> row;
+  std::vector<PairScratch> pair_scratch;
 
   State(std::shared_ptr<const Reference> ref, const SessionOptions& opts)
       : reference(std::move(ref)),
@@ -80,7 +81,7 @@ struct RewardSession::State {
       const detail::ModelImpl& model = ref().model_impl();
       model.clip_encoder.encode(clip, compute, clip_tokens);
       model.comparator.query(clip_tokens, compute, query);
-      model.comparator.score_all(query, refs, compute, row);
+      model.comparator.score_all(query, refs, compute, row, pair_scratch);
       gate.score(row.data(), step);  // the last call that can throw; it changes nothing when it does
       if (options.keep_scores) step.scores = row;
     } else {

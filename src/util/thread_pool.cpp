@@ -57,12 +57,12 @@ struct ThreadPool::Impl {
   std::atomic<int> sleepers{0};      // workers blocked on `wake`
   std::exception_ptr error;          // guarded by mutex
 
-  // Takes task indices until none are left. Runs on the caller and on every worker.
-  void drain() {
+  // Takes task indices until none are left. Runs on the caller (slot 0) and on every worker.
+  void drain(int slot) {
     t_inside_task = true;
     for (int64_t i = next.fetch_add(1); i < task_count; i = next.fetch_add(1)) {
       try {
-        task(i);
+        task(i, slot);
       } catch (...) {
         std::lock_guard<std::mutex> lock(mutex);
         if (!error) error = std::current_exception();
@@ -71,7 +71,7 @@ struct ThreadPool::Impl {
     t_inside_task = false;
   }
 
-  void worker_loop() {
+  void worker_loop(int slot) {
     uint64_t seen = 0;
     for (;;) {
       auto has_news = [&] { return stopping.load() || generation.load() != seen; };
@@ -83,7 +83,7 @@ struct ThreadPool::Impl {
       }
       if (stopping.load()) return;
       seen = generation.load();
-      drain();
+      drain(slot);
       if (busy_workers.fetch_sub(1) == 1) {
         std::lock_guard<std::mutex> lock(mutex);  // the caller checks busy_workers under this lock
         finished.notify_one();
@@ -95,7 +95,9 @@ struct ThreadPool::Impl {
 ThreadPool::ThreadPool(int n_threads) : impl_(std::make_unique<Impl>()) {
   RARM_CHECK(n_threads >= 1, ErrorCode::kArgument, "ThreadPool needs at least 1 thread, got ",
              n_threads);
-  for (int i = 1; i < n_threads; ++i) impl_->workers.emplace_back([this] { impl_->worker_loop(); });
+  for (int slot = 1; slot < n_threads; ++slot) {
+    impl_->workers.emplace_back([this, slot] { impl_->worker_loop(slot); });
+  }
 }
 
 ThreadPool::~ThreadPool() {
@@ -112,7 +114,7 @@ int ThreadPool::size() const noexcept { return static_cast<int>(impl_->workers.s
 void ThreadPool::run(int64_t n, TaskRef task) {
   if (n <= 0) return;
   if (n == 1 || impl_->workers.empty() || t_inside_task) {
-    for (int64_t i = 0; i < n; ++i) task(i);
+    for (int64_t i = 0; i < n; ++i) task(i, 0);
     return;
   }
   Impl& s = *impl_;
@@ -126,7 +128,7 @@ void ThreadPool::run(int64_t n, TaskRef task) {
     std::lock_guard<std::mutex> lock(s.mutex);
     s.wake.notify_all();
   }
-  s.drain();
+  s.drain(0);
   auto all_done = [&] { return s.busy_workers.load() == 0; };
   if (!spin_until(all_done)) {
     std::unique_lock<std::mutex> lock(s.mutex);
