@@ -16,6 +16,21 @@ std::string_view role_name(EpisodeRole role) {
   throw std::invalid_argument("unknown EpisodeRole");
 }
 
+std::string_view split_name(BenchmarkSplit split) {
+  switch (split) {
+    case BenchmarkSplit::kTest: return "test";
+    case BenchmarkSplit::kValidation: return "validation";
+  }
+  throw std::invalid_argument("unknown BenchmarkSplit");
+}
+
+BenchmarkSplit parse_split(std::string_view name) {
+  for (BenchmarkSplit split : {BenchmarkSplit::kTest, BenchmarkSplit::kValidation}) {
+    if (name == split_name(split)) return split;
+  }
+  throw std::invalid_argument("unknown benchmark split '" + std::string(name) + "' (test or validation)");
+}
+
 RenderOptions benchmark_render_options() {
   RenderOptions options;
   options.width = 128;
@@ -27,7 +42,8 @@ RenderOptions benchmark_render_options() {
   return options;
 }
 
-std::vector<PlannedEpisode> benchmark_plan() {
+std::vector<PlannedEpisode> benchmark_plan(BenchmarkSplit split) {
+  const std::uint64_t offset = split == BenchmarkSplit::kValidation ? kValidationSeedOffset : 0;
   std::vector<PlannedEpisode> plan;
   for (TaskId task : kAllTasks) {
     std::vector<std::string> success_policies;
@@ -37,12 +53,12 @@ std::vector<PlannedEpisode> benchmark_plan() {
     if (success_policies.empty() || failure_policies.empty())
       throw std::logic_error("task " + std::string(task_name(task)) + " lacks a success or a failure policy");
 
-    plan.push_back({task, EpisodeRole::kReference, success_policies.front(), kReferenceSeed});
+    plan.push_back({task, EpisodeRole::kReference, success_policies.front(), kReferenceSeed + offset});
     for (int i = 0; i < kEpisodesPerRole; ++i)
-      plan.push_back({task, EpisodeRole::kSuccess, success_policies.front(), kFirstSuccessSeed + i});
+      plan.push_back({task, EpisodeRole::kSuccess, success_policies.front(), kFirstSuccessSeed + offset + i});
     for (int i = 0; i < kEpisodesPerRole; ++i)
       plan.push_back(
-          {task, EpisodeRole::kFailure, failure_policies[i % failure_policies.size()], kFirstFailureSeed + i});
+          {task, EpisodeRole::kFailure, failure_policies[i % failure_policies.size()], kFirstFailureSeed + offset + i});
   }
   return plan;
 }

@@ -1,8 +1,9 @@
 // SPDX-License-Identifier: Apache-2.0
-// rarm-sim benchmark: renders the fixed benchmark set (benchmark_plan.h) and its manifest.json.
+// rarm-sim benchmark: renders a split of the fixed benchmark set (benchmark_plan.h) and its manifest.json.
 #include <chrono>
 #include <cstdio>
 #include <map>
+#include <stdexcept>
 #include <string>
 
 #include "commands.h"
@@ -29,14 +30,23 @@ std::uintmax_t folder_bytes(const std::filesystem::path& dir) {
   return bytes;
 }
 
+BenchmarkSplit split_option(const Options& options) {
+  try {
+    return parse_split(options.get("split", "test"));
+  } catch (const std::invalid_argument& e) {
+    throw UsageError(std::string("--split: ") + e.what());
+  }
+}
+
 }  // namespace
 
 int cmd_benchmark(int argc, char** argv) {
-  const Options options(argc, argv, 2, {"assets", "out", "format"}, {"quiet"});
+  const Options options(argc, argv, 2, {"assets", "out", "format", "split"}, {"quiet"});
   const std::filesystem::path assets = assets_dir(options);
   const std::filesystem::path out = options.require("out");
   const OutputFormat format = output_format(options);
-  const std::vector<PlannedEpisode> plan = benchmark_plan();
+  const BenchmarkSplit split = split_option(options);
+  const std::vector<PlannedEpisode> plan = benchmark_plan(split);
   const auto start = std::chrono::steady_clock::now();
 
   const int64_t total_frames = static_cast<int64_t>(plan.size()) * (kBenchmarkSteps + 1);
@@ -92,6 +102,7 @@ int cmd_benchmark(int argc, char** argv) {
 
   const nlohmann::ordered_json manifest = {
       {"generator", "rarm-sim benchmark"},
+      {"split", split_name(split)},
       {"steps", kBenchmarkSteps},
       {"frame_skip", kFrameSkip},
       {"fps", kVideoFps},

@@ -14,7 +14,9 @@ constexpr const char* kUsage = R"(usage: rarm-sim COMMAND [options]
   list                         tasks, their policies and failure modes
   render    --task T --out PATH [--policy P] [--seed S] [--steps N]
                                one episode: PATH.mp4 and/or PATH/ (PNG frames) plus PATH.json
-  benchmark --out DIR          the fixed benchmark set (4 tasks x 21 episodes) and DIR/manifest.json
+  benchmark --out DIR [--split test|validation (test)]
+                               the fixed benchmark set (4 tasks x 21 episodes) and DIR/manifest.json;
+                               choose models and settings on the validation split (other seeds)
   play      --out DIR [--clips N (1000)] [--frames F (64)] [--seed S (7000000)] [--jobs J (2)]
                                task-agnostic play clips on non-benchmark scenes, for pretraining:
                                DIR/play/NNNNN/ (PNG frames) and DIR/manifest.json; --twins adds

@@ -29,3 +29,8 @@ foreach(bad 1.5 -0.1 half)
   set_tests_properties(RarmSim.PlayRejectsObjectShare_${bad} PROPERTIES LABELS sim
                        PASS_REGULAR_EXPRESSION "--object-share must be a number from 0 to 1, got '${bad}'")
 endforeach()
+add_test(NAME RarmSim.BenchmarkRejectsUnknownSplit
+         COMMAND rarm_sim_tool benchmark --assets ${PROJECT_SOURCE_DIR} --out ${CMAKE_CURRENT_BINARY_DIR}/tmp/bad
+                 --split train)
+set_tests_properties(RarmSim.BenchmarkRejectsUnknownSplit PROPERTIES LABELS sim
+                     PASS_REGULAR_EXPRESSION "--split: unknown benchmark split 'train' \\(test or validation\\)")

@@ -4,6 +4,7 @@
 // 500-step episodes; and every episode of the benchmark set ends as its role says.
 #include <ostream>
 #include <set>
+#include <stdexcept>
 #include <string>
 
 #include <gtest/gtest.h>
@@ -97,35 +98,62 @@ TEST(PolicyRegistry, EachTaskHasASuccessAndSeveralFailureModes) {
   EXPECT_THROW(find_policy(TaskId::kSoccer, "no_such_policy"), std::invalid_argument);
 }
 
+constexpr BenchmarkSplit kSplits[] = {BenchmarkSplit::kTest, BenchmarkSplit::kValidation};
+
 TEST(BenchmarkPlan, TwentyOneEpisodesPerTaskWithDisjointSeeds) {
-  const auto plan = benchmark_plan();
-  ASSERT_EQ(plan.size(), kAllTasks.size() * (1 + 2 * kEpisodesPerRole));
-  for (TaskId task : kAllTasks) {
-    std::set<std::uint64_t> seeds;
-    std::set<std::string> failure_policies;
-    int references = 0;
-    for (const PlannedEpisode& episode : plan) {
-      if (episode.task != task) continue;
-      EXPECT_TRUE(seeds.insert(episode.seed).second) << "seed " << episode.seed << " used twice";
-      references += episode.role == EpisodeRole::kReference;
-      if (episode.role == EpisodeRole::kFailure) failure_policies.insert(episode.policy);
-      EXPECT_EQ(episode.role != EpisodeRole::kFailure, find_policy(task, episode.policy).scripted_to_succeed());
+  for (BenchmarkSplit split : kSplits) {
+    const auto plan = benchmark_plan(split);
+    ASSERT_EQ(plan.size(), kAllTasks.size() * (1 + 2 * kEpisodesPerRole));
+    for (TaskId task : kAllTasks) {
+      std::set<std::uint64_t> seeds;
+      std::set<std::string> failure_policies;
+      int references = 0;
+      for (const PlannedEpisode& episode : plan) {
+        if (episode.task != task) continue;
+        EXPECT_TRUE(seeds.insert(episode.seed).second) << "seed " << episode.seed << " used twice";
+        references += episode.role == EpisodeRole::kReference;
+        if (episode.role == EpisodeRole::kFailure) failure_policies.insert(episode.policy);
+        EXPECT_EQ(episode.role != EpisodeRole::kFailure, find_policy(task, episode.policy).scripted_to_succeed());
+      }
+      EXPECT_EQ(references, 1) << split_name(split);
+      EXPECT_EQ(failure_policies.size(), policies_for(task).size() - 1) << "every failure mode is used";
     }
-    EXPECT_EQ(references, 1);
-    EXPECT_EQ(failure_policies.size(), policies_for(task).size() - 1) << "every failure mode is used";
   }
+}
+
+TEST(BenchmarkPlan, TestAndValidationShareNoSeedAndKeepTheTestSeeds) {
+  std::set<std::uint64_t> test_seeds;
+  for (const PlannedEpisode& episode : benchmark_plan()) test_seeds.insert(episode.seed);
+  EXPECT_EQ(*test_seeds.begin(), kReferenceSeed);
+  EXPECT_EQ(*test_seeds.rbegin(), kFirstFailureSeed + kEpisodesPerRole - 1);
+  const auto validation = benchmark_plan(BenchmarkSplit::kValidation);
+  const auto test = benchmark_plan(BenchmarkSplit::kTest);
+  ASSERT_EQ(validation.size(), test.size());
+  for (size_t i = 0; i < validation.size(); ++i) {
+    EXPECT_EQ(test_seeds.count(validation[i].seed), 0u) << "validation seed " << validation[i].seed;
+    EXPECT_EQ(validation[i].seed, test[i].seed + kValidationSeedOffset);
+    EXPECT_EQ(validation[i].policy, test[i].policy);  // the same plan, other seeds
+  }
+}
+
+TEST(BenchmarkPlan, SplitNamesRoundTripAndUnknownNamesThrow) {
+  for (BenchmarkSplit split : kSplits) EXPECT_EQ(parse_split(split_name(split)), split);
+  EXPECT_THROW(parse_split("train"), std::invalid_argument);
 }
 
 TEST(BenchmarkPlan, EveryEpisodeEndsAsItsRoleSays) {
   RARM_SIM_ASSETS_OR_SKIP(assets);
   for (TaskId task : kAllTasks) {
     MujocoEnv env(assets, task, kBenchmarkSteps);
-    for (const PlannedEpisode& episode : benchmark_plan()) {
-      if (episode.task != task) continue;
-      auto policy = make_policy(task, episode.policy, episode.seed);
-      const EpisodeResult result = run_episode(env, *policy, episode.seed);
-      EXPECT_EQ(result.success, episode.role != EpisodeRole::kFailure)
-          << task_name(task) << " " << role_name(episode.role) << " " << episode.policy << " seed " << episode.seed;
+    for (BenchmarkSplit split : kSplits) {
+      for (const PlannedEpisode& episode : benchmark_plan(split)) {
+        if (episode.task != task) continue;
+        auto policy = make_policy(task, episode.policy, episode.seed);
+        const EpisodeResult result = run_episode(env, *policy, episode.seed);
+        EXPECT_EQ(result.success, episode.role != EpisodeRole::kFailure)
+            << split_name(split) << " " << task_name(task) << " " << role_name(episode.role) << " "
+            << episode.policy << " seed " << episode.seed;
+      }
     }
   }
 }
