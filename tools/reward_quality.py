@@ -15,7 +15,10 @@ Steps (all outputs under runs/reward-quality/, the page and its plots under docs
      its task;
   5. `rarm eval` under every perturbation on a fixed subset (first 3 successes and failures of each task);
   6. `rarm score` of every benchmark rollout with the shipped model (binary), for the reward by failure mode;
-  7. the page.
+  7. `rarm eval` of the shipped model, the pixel baseline and the untrained network on the validation split
+     (`rarm-sim benchmark --split validation`: the same plan on other seeds), every reward mode, no probes,
+     to show how much the numbers depend on which episodes the set holds;
+  8. the page.
 Every comparator runs through the same gate: the learned ones with the shipped model's default slack, the
 pixel baseline with the slack the same rule chose for it (both in spread units).
 """
@@ -127,6 +130,34 @@ def verdict(m: dict, pixels: dict) -> list[str]:
     return lines
 
 
+def validation_section(name: str, comparators: list[str], test_mean, validation_mean) -> list[str]:
+    """Test-split means beside the validation split's, for every comparator of both, binary and ungated."""
+    keys = [(k, h) for k, h in METRICS if k != "progress_voc"]
+    lines = ["", "## The same plan on other seeds (validation split)", "",
+             "`rarm-sim benchmark --split validation` renders the benchmark's plan (tasks, policies, roles, "
+             "settings) on seeds 2000 higher: another reference and other rollouts per task. Each cell is "
+             "test / validation, mean over the four tasks; models, seeds and settings are to be compared on the "
+             "validation split, never on the test split.", "",
+             "| reward | comparator | " + " | ".join(f"{h} (test / val.)" for _, h in keys) + " |",
+             "|---|---|" + "---|" * len(keys)]
+    for mode in ("binary", "ungated"):
+        for c in comparators:
+            test, val = test_mean(c, mode), validation_mean(c, mode)
+            lines.append(f"| {mode} | {c} | " + " | ".join(f"{fmt(test.get(k))} / {fmt(val.get(k))}" for k, _ in keys)
+                         + " |")
+    test, val = test_mean(name, "binary"), validation_mean(name, "binary")
+    gaps = sorted(((abs(val[k] - test[k]), k) for k, _ in keys if val.get(k) is not None and test.get(k) is not None),
+                  reverse=True)
+    if gaps:
+        gap, key = gaps[0]
+        lines += ["", f"The largest gap of `{name}` (binary) between the splits is {key.replace('_', ' ')}: "
+                  f"{fmt(test[key])} on the test split, {fmt(val[key])} on validation ({gap:.2f} apart). With one "
+                  f"reference and ten rollouts per role and task, a mean over four tasks moves this much with the "
+                  f"episodes it is measured on. On the validation split, `{name}`:"]
+        lines += verdict(val, validation_mean("pixels", "binary"))
+    return lines
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--build", type=pathlib.Path, default=ROOT / "build")
@@ -141,6 +172,8 @@ def main() -> None:
     parser.add_argument("--skip-done", action="store_true", help="reuse outputs of an interrupted run")
     parser.add_argument("--benchmark", type=pathlib.Path, default=ROOT / "runs/benchmark/manifest.json",
                         help="the benchmark manifest (rendered there if missing)")
+    parser.add_argument("--validation", type=pathlib.Path, default=ROOT / "runs/benchmark-validation/manifest.json",
+                        help="the validation split's manifest (rendered there if missing)")
     parser.add_argument("--heldout", type=pathlib.Path, default=ROOT / "runs/play-heldout",
                         help="held-out play clips for the pixel baseline's slack (rendered there if missing)")
     parser.add_argument("--work", type=pathlib.Path, default=ROOT / "runs/reward-quality")
@@ -154,9 +187,11 @@ def main() -> None:
     model = args.model.resolve()
     name = model.name.removesuffix(".safetensors")
 
-    manifest = args.benchmark.resolve()
-    if not manifest.exists():
-        run([sim, "benchmark", "--assets", ROOT.parent / "shared/data/metaworld/assets", "--out", manifest.parent])
+    manifest, validation_manifest = args.benchmark.resolve(), args.validation.resolve()
+    for split, path in (("test", manifest), ("validation", validation_manifest)):
+        if not path.exists():
+            run([sim, "benchmark", "--assets", ROOT.parent / "shared/data/metaworld/assets", "--out", path.parent,
+                 "--split", split])
     untrained = work / f"{name}-untrained.safetensors"
     if not untrained.exists():
         run([sys.executable, "-m", "train.train", "--export-untrained", untrained, "--seed", "0"], cwd=ROOT / "tools")
@@ -202,9 +237,16 @@ def main() -> None:
         by_mode.write_text(json.dumps(score_rollouts(rarm, model, manifest, work / "scores",
                                                      [*clean_every, *common]), indent=1))
 
+    validation = work / "validation.json"
+    if not (args.skip_done and validation.exists()):
+        run([rarm, "eval", "--benchmark", validation_manifest, "--model", model, "--baselines", f"pixels,{untrained}",
+             "--pixel-slack", pixel_slack, "--modes", ",".join(MODES), "--no-audit", "--json", validation,
+             "--out", work / "validation.md", *clean_every, *common])
+
     write_page(json.loads(clean.read_text())["tasks"], adapted_results,
                [] if args.no_perturb else json.loads(perturbed.read_text())["tasks"], name, slack, unit,
-               pixel_slack, args, work, docs, json.loads(by_mode.read_text()))
+               pixel_slack, args, work, docs, json.loads(by_mode.read_text()),
+               json.loads(validation.read_text())["tasks"])
 
 
 def score_rollouts(rarm: pathlib.Path, model: pathlib.Path, manifest: pathlib.Path, out: pathlib.Path,
@@ -276,15 +318,16 @@ def choose_pixel_slack(rarm: pathlib.Path, sim: pathlib.Path, model: pathlib.Pat
 
 def write_page(clean: list[dict], adapted: list[dict], perturbed: list[dict], name: str, slack: float, unit: str,
                pixel_slack: float, args, work: pathlib.Path, docs: pathlib.Path,
-               by_mode: list[dict]) -> None:
+               by_mode: list[dict], validation: list[dict]) -> None:
     tasks = [r["task"] for r in clean if r["task"] != "mean" and r["comparator"] == name]
     comparators = list(dict.fromkeys(r["comparator"] for r in clean))
     order = [c for c in comparators if c == "pixels"] + [c for c in comparators if c.endswith("untrained")] + [name]
     everything = [r for r in clean if r["task"] != "mean"] + adapted
     order.append(f"{name} + adapt")
 
-    def mean_of(comparator: str, mode: str, part: str = "clean") -> dict:
-        entries = [r["modes"][mode][part] for r in everything if r["comparator"] == comparator and mode in r["modes"]]
+    def mean_of(comparator: str, mode: str, part: str = "clean", results: list[dict] | None = None) -> dict:
+        entries = [r["modes"][mode][part] for r in (everything if results is None else results)
+                   if r["task"] != "mean" and r["comparator"] == comparator and mode in r["modes"]]
         return mean_metrics(entries) if entries else {}
 
     lines = ["<!-- Generated by tools/reward_quality.py; do not edit by hand. -->", "# Reward quality", "",
@@ -325,6 +368,8 @@ def write_page(clean: list[dict], adapted: list[dict], perturbed: list[dict], na
                 if r["task"] == t and r["comparator"] == c and mode in r["modes"]]
         rows += [("mean", c, mean_of(c, mode)) for c in order]
         lines += table(rows)
+    lines += validation_section(name, order[:-1], lambda c, mode: mean_of(c, mode),
+                                lambda c, mode: mean_of(c, mode, results=validation))
     lines += ["", "## Reward-hacking probes (binary; reward relative to the mean success reward)", "",
               "| task | comparator | frozen ↓ | shuffled ↓ | reversed reference ↓ | other task ↓ |", "|---|---|---|---|---|---|"]
     for r in everything:

@@ -1,6 +1,6 @@
 # SPDX-License-Identifier: Apache-2.0
-"""tools/reward_quality.py's table of rewards by failure mode, on hand-made rollout rows."""
-from reward_quality import failure_mode_table
+"""tools/reward_quality.py's tables: rewards by failure mode, test split beside validation split (hand-made rows)."""
+from reward_quality import failure_mode_table, validation_section
 
 
 def row(task, role, reward, mode="none", policy="success", progress=1.0):
@@ -28,3 +28,20 @@ def test_a_task_whose_successes_earn_nothing_has_no_ratio():
     lines = failure_mode_table([row("a", "success", 0.0), row("a", "failure", 1.0, "stall", "stall_half")])
     assert "| a | stall (stall_half) | 1 | — | 1.00 |" in lines
     assert not any(line.startswith("| mean") for line in lines)
+
+
+def test_validation_section_pairs_the_splits_and_names_the_largest_gap():
+    def means(voc, ratio):
+        return {"voc": voc, "reversed_voc": -0.5, "progress_voc": 0.9, "failure_success_ratio": ratio, "auc": 0.6}
+
+    test = {"model": means(0.66, 0.77), "pixels": means(0.12, 1.83)}
+    validation = {"model": means(0.53, 1.21), "pixels": means(0.12, 4.83)}
+    lines = validation_section("model", ["pixels", "model"], lambda c, mode: test[c],
+                               lambda c, mode: validation[c])
+    assert "| binary | model | 0.66 / 0.53 | -0.50 / -0.50 | 0.77 / 1.21 | 0.60 / 0.60 |" in lines
+    assert "| ungated | pixels | 0.12 / 0.12 | -0.50 / -0.50 | 1.83 / 4.83 | 0.60 / 0.60 |" in lines
+    gap = next(line for line in lines if line.startswith("The largest gap"))
+    assert "failure success ratio: 0.77 on the test split, 1.21 on validation (0.44 apart)" in gap
+    # The targets are judged again on the validation split's means.
+    assert "- voc 0.53 (target >= 0.8): missed" in lines
+    assert "- failure success ratio 1.21 (target <= 0.5): missed" in lines
