@@ -162,7 +162,9 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--build", type=pathlib.Path, default=ROOT / "build")
     parser.add_argument("--model", type=pathlib.Path, default=ROOT / "models/rarm-tiny.safetensors")
-    parser.add_argument("--adapt-minutes", type=float, default=1.5)
+    parser.add_argument("--adapt-steps", type=int, default=120,
+                        help="rarm adapt's steps per task (a fixed count, unlike a time budget, gives the same "
+                             "model on every run; 120 took 1.9 min on 2 cores)")
     parser.add_argument("--score-every", type=int, default=5)
     parser.add_argument("--perturb-score-every", type=int, default=10,
                         help="scored step spacing of the perturbation runs (7 perturbations: kept cheaper)")
@@ -215,7 +217,7 @@ def main() -> None:
         report = work / f"adapted-{task}.json"
         if not (args.skip_done and report.exists()):
             run([rarm, "adapt", "--reference", s["reference"], "--model", model, "--out", adapted,
-                 "--minutes", args.adapt_minutes, "--threads", args.threads, "--quiet"])
+                 "--steps", args.adapt_steps, "--threads", args.threads, "--quiet"])
             run([rarm, "eval", "--reference", s["reference"], "--task", task, "--model", adapted,
                  "--successes", ",".join(s["success"]), "--failures", ",".join(s["failure"]),
                  "--baselines", "none", "--modes", ",".join(MODES), "--json", report,
@@ -341,7 +343,7 @@ def write_page(clean: list[dict], adapted: list[dict], perturbed: list[dict], na
              f"step in {args.score_every}, reference clips every {args.window_step} frames. Comparators: `pixels` "
              f"(24×24 normalised frames + frame differences, no learning), `{name}-untrained` (the training run's "
              f"initial weights), `{name}` (the shipped default), `{name} + adapt` (`rarm adapt` on each task's "
-             f"reference for {args.adapt_minutes:g} min, then scored on that task).", "",
+             f"reference for {args.adapt_steps} steps, then scored on that task).", "",
              "VOC is the Spearman correlation with time of the matched reference clip's progress at the steps the "
              "gate accepts; reversed VOC the same on the successes played backwards; progress VOC that of the "
              "gate's latched progress (never negative); failure/success the mean cumulative reward of failures "
