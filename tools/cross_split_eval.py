@@ -20,7 +20,7 @@ import sys
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tools"))
-from reward_quality import episode_path  # noqa: E402
+from reward_quality import with_absolute_paths  # noqa: E402
 
 
 def swap_references(references: pathlib.Path, rollouts: pathlib.Path, out: pathlib.Path) -> pathlib.Path:
@@ -31,15 +31,10 @@ def swap_references(references: pathlib.Path, rollouts: pathlib.Path, out: pathl
     if tasks != set(chosen):
         raise SystemExit(f"{references} has references for {sorted(chosen)}, {rollouts} has tasks {sorted(tasks)}")
 
-    def absolute(manifest: pathlib.Path, episode: dict) -> dict:
-        fields = {k: v for k, v in episode.items() if k not in ("video", "frames_dir", "sidecar")}
-        key = "video" if episode.get("video") else "frames_dir"
-        return {**fields, key: episode_path(manifest, episode)}
-
     episodes = []
     for task in dict.fromkeys(e["task"] for e in rollout_data["episodes"]):
-        episodes.append(absolute(references, chosen[task]))
-        episodes += [absolute(rollouts, e) for e in rollout_data["episodes"]
+        episodes.append(with_absolute_paths(references, chosen[task]))
+        episodes += [with_absolute_paths(rollouts, e) for e in rollout_data["episodes"]
                      if e["task"] == task and e["role"] != "reference"]
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps({"generator": "tools/cross_split_eval.py", "references": str(references),

@@ -70,6 +70,15 @@ def benchmark_sets(manifest: pathlib.Path) -> dict[str, dict]:
     return sets
 
 
+def with_absolute_paths(manifest: pathlib.Path, episode: dict) -> dict:
+    """A copy of a manifest's episode whose file paths (video, frames, sidecar) no longer depend on its folder."""
+    episode = dict(episode)
+    for field in ("video", "frames_dir", "sidecar"):
+        if field in episode:
+            episode[field] = str((manifest.parent / episode[field]).resolve())
+    return episode
+
+
 def subset_manifest(manifest: pathlib.Path, out: pathlib.Path, per_role: int) -> pathlib.Path:
     data = json.loads(manifest.read_text())
     kept, counts = [], {}
@@ -77,11 +86,7 @@ def subset_manifest(manifest: pathlib.Path, out: pathlib.Path, per_role: int) ->
         key = (episode["task"], episode["role"])
         counts[key] = counts.get(key, 0) + 1
         if episode["role"] == "reference" or counts[key] <= per_role:
-            episode = dict(episode)
-            for field in ("video", "frames_dir"):
-                if field in episode:
-                    episode[field] = str((manifest.parent / episode[field]).resolve())
-            kept.append(episode)
+            kept.append(with_absolute_paths(manifest, episode))
     out.write_text(json.dumps({**data, "episodes": kept}, indent=1))
     return out
 
@@ -370,8 +375,7 @@ def write_page(clean: list[dict], adapted: list[dict], perturbed: list[dict], na
                 if r["task"] == t and r["comparator"] == c and mode in r["modes"]]
         rows += [("mean", c, mean_of(c, mode)) for c in order]
         lines += table(rows)
-    lines += validation_section(name, order[:-1], lambda c, mode: mean_of(c, mode),
-                                lambda c, mode: mean_of(c, mode, results=validation))
+    lines += validation_section(name, order[:-1], mean_of, lambda c, mode: mean_of(c, mode, results=validation))
     lines += ["", "## Reward-hacking probes (binary; reward relative to the mean success reward)", "",
               "| task | comparator | frozen ↓ | shuffled ↓ | reversed reference ↓ | other task ↓ |", "|---|---|---|---|---|---|"]
     for r in everything:

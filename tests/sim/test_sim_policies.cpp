@@ -122,12 +122,12 @@ TEST(BenchmarkPlan, TwentyOneEpisodesPerTaskWithDisjointSeeds) {
 }
 
 TEST(BenchmarkPlan, TestAndValidationShareNoSeedAndKeepTheTestSeeds) {
+  const auto test = benchmark_plan();  // the default split
+  const auto validation = benchmark_plan(BenchmarkSplit::kValidation);
   std::set<std::uint64_t> test_seeds;
-  for (const PlannedEpisode& episode : benchmark_plan()) test_seeds.insert(episode.seed);
+  for (const PlannedEpisode& episode : test) test_seeds.insert(episode.seed);
   EXPECT_EQ(*test_seeds.begin(), kReferenceSeed);
   EXPECT_EQ(*test_seeds.rbegin(), kFirstFailureSeed + kEpisodesPerRole - 1);
-  const auto validation = benchmark_plan(BenchmarkSplit::kValidation);
-  const auto test = benchmark_plan(BenchmarkSplit::kTest);
   ASSERT_EQ(validation.size(), test.size());
   for (size_t i = 0; i < validation.size(); ++i) {
     EXPECT_EQ(test_seeds.count(validation[i].seed), 0u) << "validation seed " << validation[i].seed;
