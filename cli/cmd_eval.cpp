@@ -46,11 +46,11 @@ std::string file_stem(const std::string& path) { return std::filesystem::path(pa
 eval::Comparator pixel_baseline(const ModelConfig& like, std::optional<double> slack) {
   eval::Comparator pixels = eval::pixel_comparator(like);
   if (!slack) return pixels;
-  pixels.calibrate = [calibrate = pixels.calibrate, slack](const std::vector<Image>& reference,
+  pixels.calibrate = [calibrate = pixels.calibrate, slack](const std::vector<const std::vector<Image>*>& references,
                                                           eval::ScoringOptions options) {
     options.reference.slack = *slack;
     options.reference.slack_unit = SlackUnit::kSpread;
-    return calibrate(reference, options);
+    return calibrate(references, options);
   };
   return pixels;
 }
@@ -108,6 +108,10 @@ int run_eval(const std::vector<std::string>& argv) {
                     "also measure under perturbations: all, or a list of glare, colour-shift, occlusion, "
                     "warp, 2x-slower, 2x-faster, pauses");
   parser.add_flag("no-audit", "skip the reward-hacking probes");
+  parser.add_flag("rotate-references",
+                  "each successful episode of a task in turn as the reference, the others its successes; "
+                  "a task's metrics are the means over its references (clean rollouts only: needs --no-audit, "
+                  "no --perturb)");
   parser.add_option("score-every", "K", "score every K-th frame (default 1)");
   parser.add_option("out", "REPORT.md", "write the markdown tables here (they are printed either way)");
   parser.add_option("json", "REPORT.json", "write the results as JSON");
@@ -136,6 +140,10 @@ int run_eval(const std::vector<std::string>& argv) {
   }
   options.perturbations = parse_perturbations(args.get("perturb"));
   options.audit = !args.has("no-audit");
+  options.rotate_references = args.has("rotate-references");
+  if (options.rotate_references && (options.audit || !options.perturbations.empty())) {
+    throw UsageError("--rotate-references measures clean rollouts only: give --no-audit and no --perturb");
+  }
   options.scoring.reference = reference_options(args);
   options.scoring.score_every = args.get_int("score-every", 1, 1);
   options.scoring.n_threads = thread_count(args);

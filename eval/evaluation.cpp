@@ -234,15 +234,97 @@ TaskResult mean_of(const std::vector<const TaskResult*>& rows) {
   return mean;
 }
 
+// Task `set` with each of its successful episodes in turn as the reference (`scorer` is calibrated on
+// all of them, the given reference first): the mean over the references of each metric. The plots' curves
+// are those of the given reference.
+TaskResult rotated_task(const RolloutScorer& scorer, const RolloutSet& set, const EvalOptions& options,
+                        VideoCache& videos, const std::function<void()>& tick) {
+  std::vector<std::string> episodes = {set.reference};
+  episodes.insert(episodes.end(), set.successes.begin(), set.successes.end());
+  // [rollout][reference] → the rollout's steps against that reference.
+  std::vector<std::vector<std::vector<Step>>> forward, backward, failures;
+  auto score = [&](const std::vector<Image>& frames) {
+    std::vector<std::vector<Step>> steps = scorer.score_each(frames);
+    tick();
+    return steps;
+  };
+  for (const std::string& path : episodes) {
+    forward.push_back(score(videos.get(path)));
+    backward.push_back(score(reversed(videos.get(path))));
+  }
+  for (const std::string& path : set.failures) failures.push_back(score(videos.get(path)));
+
+  std::vector<TaskResult> per_reference(episodes.size());
+  for (size_t r = 0; r < episodes.size(); ++r) {
+    ScoredSet scored;
+    for (size_t e = 0; e < episodes.size(); ++e) {
+      if (e == r) continue;
+      scored.successes.push_back(forward[e][r]);
+      scored.reversed_successes.push_back(backward[e][r]);
+    }
+    for (const auto& failure : failures) scored.failures.push_back(failure[r]);
+    const GateCalibration& calibration = scorer.calibration(r);
+    for (RewardMode mode : options.modes) {
+      ModeResult m;
+      m.mode = mode;
+      m.clean = summarise(scored, calibration, mode);
+      m.audit = Audit{kNaN, kNaN, kNaN, kNaN};
+      per_reference[r].modes.push_back(std::move(m));
+    }
+  }
+  std::vector<const TaskResult*> rows;
+  for (const TaskResult& r : per_reference) rows.push_back(&r);
+  TaskResult result = mean_of(rows);
+  result.task = set.task;
+  result.references = static_cast<int>(episodes.size());
+  result.reference_clips = static_cast<int>(scorer.calibration(0).progress_labels.size());
+  for (size_t k = 0; k < options.modes.size(); ++k) {
+    auto curve = [&](const std::string& name, bool success, const std::vector<Step>& steps) {
+      const Replay r = replay(steps, scorer.calibration(0), options.modes[k]);
+      result.modes[k].curves.push_back({name, success, r.cumulative});
+    };
+    for (size_t e = 1; e < episodes.size(); ++e) curve(episodes[e], true, forward[e][0]);
+    for (size_t f = 0; f < failures.size(); ++f) curve(set.failures[f], false, failures[f][0]);
+  }
+  return result;
+}
+
+// The path of the first of `references` that `comparator` cannot calibrate alone, for the error message
+// of a calibration of them all that failed.
+std::string first_failing(const Comparator& comparator, const std::vector<const std::vector<Image>*>& frames,
+                          const std::vector<std::string>& references, const ScoringOptions& scoring) {
+  for (size_t r = 0; r + 1 < references.size(); ++r) {
+    try {
+      comparator.calibrate({frames[r]}, scoring);
+    } catch (const Error&) {
+      return references[r];
+    }
+  }
+  return references.back();
+}
+
+void check_rotation(const std::vector<RolloutSet>& sets, const EvalOptions& options) {
+  if (!options.perturbations.empty() || options.audit) {
+    throw Error(ErrorCode::kArgument, "rotating the references measures clean rollouts only: no "
+                                      "perturbations and no audit");
+  }
+  for (const RolloutSet& set : sets) {
+    if (set.successes.empty()) {
+      throw Error(ErrorCode::kArgument, "task " + set.task + " has no success to rotate the reference to");
+    }
+  }
+}
+
 }  // namespace
 
 std::vector<TaskResult> evaluate(const std::vector<Comparator>& comparators,
                                  const std::vector<RolloutSet>& sets, const EvalOptions& options) {
+  if (options.rotate_references) check_rotation(sets, options);
   int64_t total = 0, done = 0;
   const int64_t conditions = 1 + static_cast<int64_t>(options.perturbations.size());
   for (const RolloutSet& s : sets) {
-    total += conditions * (2 * static_cast<int64_t>(s.successes.size()) + s.failures.size()) +
-             (options.audit ? 4 : 0);
+    const int64_t successes = static_cast<int64_t>(s.successes.size()) + (options.rotate_references ? 1 : 0);
+    total += conditions * (2 * successes + static_cast<int64_t>(s.failures.size())) + (options.audit ? 4 : 0);
   }
   total *= static_cast<int64_t>(comparators.size());
   const std::function<void()> tick = [&] {
@@ -252,16 +334,23 @@ std::vector<TaskResult> evaluate(const std::vector<Comparator>& comparators,
   VideoCache videos;
   std::vector<TaskResult> results;
   for (size_t t = 0; t < sets.size(); ++t) {
-    const std::string& reference = sets[t].reference;
-    const std::vector<Image>& reference_frames = videos.get(reference);
+    std::vector<std::string> references = {sets[t].reference};
+    if (options.rotate_references) {
+      references.insert(references.end(), sets[t].successes.begin(), sets[t].successes.end());
+    }
+    std::vector<const std::vector<Image>*> reference_frames;
+    for (const std::string& path : references) reference_frames.push_back(&videos.get(path));
     for (const Comparator& comparator : comparators) {
       std::unique_ptr<RolloutScorer> scorer;
       try {
         scorer = comparator.calibrate(reference_frames, options.scoring);
       } catch (const Error& e) {
-        throw Error(e.code(), reference + ": " + e.message());
+        throw Error(e.code(), first_failing(comparator, reference_frames, references, options.scoring) + ": " +
+                                  e.message());
       }
-      TaskResult result = TaskEvaluation(*scorer, sets, t, options, videos, tick).run();
+      TaskResult result = options.rotate_references
+                              ? rotated_task(*scorer, sets[t], options, videos, tick)
+                              : TaskEvaluation(*scorer, sets, t, options, videos, tick).run();
       result.comparator = comparator.name;
       results.push_back(std::move(result));
     }

@@ -28,6 +28,11 @@ struct EvalOptions {
   std::vector<Perturbation> perturbations;
   /// Run the reward-hacking probes (frozen, shuffled, reversed reference, another task's rollout).
   bool audit = true;
+  /// Each successful episode of a task in turn is the reference (the given one, then each success), the
+  /// task's other successful episodes its successes and the failures the same: a task's metrics are the
+  /// means over its references, so that one reference's draw weighs less. Each rollout is scored against
+  /// all references in one pass. Only for clean rollouts: no perturbations, no audit.
+  bool rotate_references = false;
   ScoringOptions scoring;
   /// Called with (rollouts done, rollouts total).
   ProgressCallback progress;
@@ -77,12 +82,14 @@ struct ModeResult {
 struct TaskResult {
   std::string task;
   std::string comparator;  ///< Comparator::name
-  int reference_clips = 0;
+  int reference_clips = 0;  ///< of the given reference
+  int references = 1;       ///< how many references the metrics are the mean over
   std::vector<ModeResult> modes;
 };
 
 /// Runs the benchmark: one TaskResult per task and comparator, task by task, the comparators in their order.
-/// Throws rarm::Error naming the video that cannot be read or the reference that cannot be calibrated.
+/// Throws rarm::Error naming the video that cannot be read or the reference that cannot be calibrated, and
+/// for `rotate_references` with perturbations, the audit or a task without successes.
 std::vector<TaskResult> evaluate(const std::vector<Comparator>& comparators,
                                  const std::vector<RolloutSet>& sets, const EvalOptions& options);
 

@@ -1,41 +1,70 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "model_comparator.h"
 
+#include <algorithm>
+
 namespace rarm::eval {
 namespace {
 
+GateCalibration calibration_of(const Reference& reference) {
+  return {reference.progress_labels(), reference.self_max(), reference.thresholds(), reference.slack(),
+          reference.score_spread()};
+}
+
 class ModelScorer : public RolloutScorer {
  public:
-  ModelScorer(std::shared_ptr<const Reference> reference, const ScoringOptions& options)
-      : reference_(std::move(reference)),
-        calibration_{reference_->progress_labels(), reference_->self_max(), reference_->thresholds(),
-                     reference_->slack(), reference_->score_spread()} {
+  ModelScorer(std::vector<std::shared_ptr<const Reference>> references, const ScoringOptions& options)
+      : references_(std::move(references)), pool_(options.n_threads) {
+    for (const auto& reference : references_) calibrations_.push_back(calibration_of(*reference));
     session_options_.keep_scores = true;
     session_options_.score_every = options.score_every;
-    session_options_.n_threads = options.n_threads;
+    session_options_.pool = &pool_;
   }
 
-  const GateCalibration& calibration() const override { return calibration_; }
+  size_t reference_count() const override { return references_.size(); }
+  const GateCalibration& calibration(size_t r) const override { return calibrations_.at(r); }
 
-  std::vector<Step> score(const std::vector<Image>& frames) const override {
-    RewardSession session(reference_, session_options_);
-    return session.push_all(views_of(frames));
+  // Each frame goes through the encoder once, whatever the number of references, in batches as
+  // RewardSession::push_all encodes them.
+  std::vector<std::vector<Step>> score_each(const std::vector<Image>& frames) const override {
+    const std::vector<FrameView> views = views_of(frames);
+    const Model& model = references_.front()->model();
+    std::vector<std::vector<float>> encoded;
+    constexpr size_t kBatch = 8;
+    for (size_t begin = 0; begin < views.size(); begin += kBatch) {
+      const size_t end = std::min(views.size(), begin + kBatch);
+      for (auto& frame : model.encode_frames({views.begin() + begin, views.begin() + end}, pool_)) {
+        encoded.push_back(std::move(frame));
+      }
+    }
+    std::vector<std::vector<Step>> out;
+    for (const auto& reference : references_) {
+      RewardSession session(reference, session_options_);
+      std::vector<Step>& steps = out.emplace_back();
+      for (const std::vector<float>& frame : encoded) steps.push_back(session.push_encoded(frame));
+    }
+    return out;
   }
 
  private:
-  std::shared_ptr<const Reference> reference_;
-  GateCalibration calibration_;
+  std::vector<std::shared_ptr<const Reference>> references_;
+  std::vector<GateCalibration> calibrations_;
+  mutable ThreadPool pool_;  // score_each is const but computes: one caller at a time, as eval runs it
   SessionOptions session_options_;
 };
 
 }  // namespace
 
 Comparator model_comparator(std::string name, std::shared_ptr<const Model> model) {
-  return {std::move(name), [model](const std::vector<Image>& reference, const ScoringOptions& options) {
+  return {std::move(name),
+          [model](const std::vector<const std::vector<Image>*>& references, const ScoringOptions& options) {
             ReferenceOptions reference_options = options.reference;
             reference_options.n_threads = options.n_threads;
-            return std::unique_ptr<RolloutScorer>(std::make_unique<ModelScorer>(
-                Reference::from_frames(model, views_of(reference), reference_options), options));
+            std::vector<std::shared_ptr<const Reference>> calibrated;
+            for (const std::vector<Image>* frames : references) {
+              calibrated.push_back(Reference::from_frames(model, views_of(*frames), reference_options));
+            }
+            return std::unique_ptr<RolloutScorer>(std::make_unique<ModelScorer>(std::move(calibrated), options));
           }};
 }
 

@@ -25,9 +25,10 @@ std::vector<PixelFeature> features_of(const std::vector<Image>& frames, const st
   return features;
 }
 
-class PixelScorer : public RolloutScorer {
+// One reference's pixel clips and gate calibration.
+class PixelReference {
  public:
-  PixelScorer(const std::vector<Image>& reference, const ModelConfig& like, const ScoringOptions& options)
+  PixelReference(const std::vector<Image>& reference, const ModelConfig& like, const ScoringOptions& options)
       : stride_(options.reference.frame_stride > 0 ? options.reference.frame_stride : like.frame_stride),
         span_(static_cast<int64_t>(like.clip_length - 1) * stride_),
         score_every_(options.score_every) {
@@ -57,12 +58,11 @@ class PixelScorer : public RolloutScorer {
                                   ref.slack_unit.value_or(like.gate_slack_unit));
   }
 
-  const GateCalibration& calibration() const override { return calibration_; }
+  const GateCalibration& calibration() const { return calibration_; }
 
-  std::vector<Step> score(const std::vector<Image>& frames) const override {
-    const std::vector<PixelFeature> features = features_of(frames, "rollout");
+  std::vector<Step> score(const std::vector<PixelFeature>& features) const {
     ProgressGate gate(calibration_.progress_labels, calibration_.thresholds, RewardMode::kBinary);
-    std::vector<Step> steps(frames.size());
+    std::vector<Step> steps(features.size());
     for (size_t t = 0; t < steps.size(); ++t) {
       Step& step = steps[t];
       step.frame_index = static_cast<int64_t>(t);
@@ -99,11 +99,32 @@ class PixelScorer : public RolloutScorer {
   GateCalibration calibration_;
 };
 
+class PixelScorer : public RolloutScorer {
+ public:
+  PixelScorer(const std::vector<const std::vector<Image>*>& references, const ModelConfig& like,
+              const ScoringOptions& options) {
+    for (const std::vector<Image>* frames : references) references_.emplace_back(*frames, like, options);
+  }
+
+  size_t reference_count() const override { return references_.size(); }
+  const GateCalibration& calibration(size_t r) const override { return references_.at(r).calibration(); }
+
+  std::vector<std::vector<Step>> score_each(const std::vector<Image>& frames) const override {
+    const std::vector<PixelFeature> features = features_of(frames, "rollout");
+    std::vector<std::vector<Step>> out;
+    for (const PixelReference& reference : references_) out.push_back(reference.score(features));
+    return out;
+  }
+
+ private:
+  std::vector<PixelReference> references_;
+};
+
 }  // namespace
 
 Comparator pixel_comparator(const ModelConfig& like) {
-  return {"pixels", [like](const std::vector<Image>& reference, const ScoringOptions& options) {
-            return std::unique_ptr<RolloutScorer>(std::make_unique<PixelScorer>(reference, like, options));
+  return {"pixels", [like](const std::vector<const std::vector<Image>*>& references, const ScoringOptions& options) {
+            return std::unique_ptr<RolloutScorer>(std::make_unique<PixelScorer>(references, like, options));
           }};
 }
 

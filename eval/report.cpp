@@ -74,6 +74,8 @@ std::string markdown_report(const std::vector<TaskResult>& results) {
   const std::vector<TaskResult> means = mean_over_tasks(results);
   std::vector<TaskResult> rows = results;
   rows.insert(rows.end(), means.begin(), means.end());
+  bool rotated = false;
+  for (const TaskResult& r : results) rotated = rotated || r.references > 1;
   for (size_t k = 0; k < means.front().modes.size(); ++k) {
     out << "### reward mode `" << reward_mode_name(means.front().modes[k].mode) << "`\n\n";
     clean_table(out, rows, k);
@@ -81,6 +83,10 @@ std::string markdown_report(const std::vector<TaskResult>& results) {
            "accepts (every scored step when ungated); progress VOC: of the gate's latched progress, which "
            "never falls. Probes (frozen, shuffled, reversed reference, other task) are rewards relative to "
            "the mean success reward.\n";
+    if (rotated) {
+      out << "Each task's row is the mean over its references: each of its successful episodes in turn, the "
+             "others its successes.\n";
+    }
     if (!means.front().modes[k].perturbed.empty()) perturbation_table(out, means, k);
     out << "\n";
   }
@@ -109,6 +115,7 @@ std::string json_report(const std::vector<TaskResult>& results) {
     tasks.push_back({{"task", r.task},
                      {"comparator", r.comparator},
                      {"reference_clips", r.reference_clips},
+                     {"references", r.references},
                      {"modes", modes}});
   }
   return nlohmann::json{{"tasks", tasks}}.dump(2);

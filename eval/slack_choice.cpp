@@ -83,7 +83,7 @@ SlackChoice choose_slack(const Comparator& comparator, const std::vector<std::ve
     for (size_t k = 0; k < total.size(); ++k) total[k] += rates[k];
   };
   for (size_t i = 0; i < videos.size(); ++i) {
-    const std::unique_ptr<RolloutScorer> scorer = comparator.calibrate(videos[i], scoring);
+    const std::unique_ptr<RolloutScorer> scorer = comparator.calibrate({&videos[i]}, scoring);
     const GateCalibration& calibration = scorer->calibration();
     // With a clip at every frame, the clip ending at frame t of the copy is reference clip t − span.
     const int64_t clips = static_cast<int64_t>(calibration.self_max.size());

@@ -28,6 +28,7 @@ using testing::kFrames;
 using testing::kSide;
 using testing::moving_square;
 using testing::reversed_video;
+using testing::square_at;
 
 // The square parked where it is half way: nothing moves.
 std::vector<Image> static_video() { return std::vector<Image>(kFrames, moving_square()[kFrames / 2]); }
@@ -45,7 +46,7 @@ ModelConfig clip_shape() {
 
 std::unique_ptr<RolloutScorer> pixel_scorer(const std::vector<Image>& reference,
                                             ScoringOptions options = {}) {
-  return pixel_comparator(clip_shape()).calibrate(reference, options);
+  return pixel_comparator(clip_shape()).calibrate({&reference}, options);
 }
 
 double norm(const PixelFeature& v) {
@@ -154,8 +155,8 @@ TEST(PixelComparator, ScoresOnTheScheduleOfARewardSession) {
   ScoringOptions options;
   options.reference.window_step = 3;
   options.score_every = 3;
-  const auto learned = model_comparator("tiny", model).calibrate(video, options);
-  const auto pixels = pixel_comparator(model->config()).calibrate(video, options);
+  const auto learned = model_comparator("tiny", model).calibrate({&video}, options);
+  const auto pixels = pixel_comparator(model->config()).calibrate({&video}, options);
   EXPECT_EQ(pixels->calibration().progress_labels, learned->calibration().progress_labels);
   const std::vector<Step> a = learned->score(video), b = pixels->score(video);
   ASSERT_EQ(a.size(), b.size());
@@ -233,6 +234,101 @@ TEST(PixelComparatorEvaluation, VocFollowsTheMatchesAndTheGateStopsAStillRollout
   const Metrics& ungated = results[0].modes[1].clean;
   EXPECT_LT(ungated.reversed_voc, -0.5);          // backwards, the matches run backwards
   EXPECT_GT(ungated.failure_final_progress, 0.3);  // without the gate the still square counts as progress
+}
+
+// The square sliding from `from` to `to` (left edge, pixels) over kFrames frames.
+std::vector<Image> slide(double from, double to) {
+  std::vector<Image> frames;
+  for (int t = 0; t < kFrames; ++t) frames.push_back(square_at(from + t * (to - from) / (kFrames - 1.0)));
+  return frames;
+}
+
+// Against several references, each comparator gives for each what it gives against that reference alone.
+TEST(PixelComparator, ScoresAgainstSeveralReferencesAsAgainstEachAlone) {
+  const auto model = Model::load(std::string(RARM_TEST_DATA_DIR) + "/tiny_model.safetensors");
+  const std::vector<Image> left = slide(0, 12), right = slide(12, 24), rollout = moving_square();
+  ScoringOptions options;
+  options.score_every = 2;
+  for (const Comparator& comparator : {model_comparator("tiny", model), pixel_comparator(model->config())}) {
+    SCOPED_TRACE(comparator.name);
+    const auto both = comparator.calibrate({&left, &right}, options);
+    ASSERT_EQ(both->reference_count(), 2u);
+    const std::vector<std::vector<Step>> each = both->score_each(rollout);
+    ASSERT_EQ(each.size(), 2u);
+    const std::vector<Image>* alone[] = {&left, &right};
+    for (size_t r = 0; r < 2; ++r) {
+      const auto single = comparator.calibrate({alone[r]}, options);
+      EXPECT_EQ(both->calibration(r).thresholds, single->calibration().thresholds) << "reference " << r;
+      const std::vector<Step> expected = single->score(rollout);
+      ASSERT_EQ(each[r].size(), expected.size());
+      for (size_t t = 0; t < expected.size(); ++t) {
+        EXPECT_EQ(each[r][t].scores, expected[t].scores) << "reference " << r << ", frame " << t;
+      }
+    }
+    EXPECT_NE(each[0][10].scores, each[1][10].scores);  // the two references are told apart
+  }
+}
+
+TEST(PixelComparatorEvaluation, RotatedReferencesGiveTheMeanOverEachReference) {
+  const std::string left = write_folder("left_half", slide(0, 12));
+  const std::string right = write_folder("right_half", slide(12, 24));
+  const std::string whole = write_folder("whole", moving_square());
+  const std::string still = write_folder("still_for_rotation", static_video());
+  EvalOptions options;
+  options.modes = {RewardMode::kBinary, RewardMode::kUngated};
+  options.audit = false;
+  const std::vector<Comparator> pixels = {pixel_comparator(clip_shape())};
+  std::vector<TaskResult> alone;
+  for (const auto& [reference, successes] : std::vector<std::pair<std::string, std::vector<std::string>>>{
+           {left, {right, whole}}, {right, {left, whole}}, {whole, {left, right}}}) {
+    alone.push_back(evaluate(pixels, {{"slide", reference, successes, {still}}}, options).front());
+  }
+  options.rotate_references = true;
+  const std::vector<TaskResult> rotated = evaluate(pixels, {{"slide", left, {right, whole}, {still}}}, options);
+  ASSERT_EQ(rotated.size(), 1u);
+  EXPECT_EQ(rotated[0].references, 3);
+  EXPECT_EQ(rotated[0].task, "slide");
+  for (size_t k = 0; k < options.modes.size(); ++k) {
+    SCOPED_TRACE(reward_mode_name(options.modes[k]));
+    const Metrics& m = rotated[0].modes[k].clean;
+    auto mean = [&](auto field) { return (field(alone[0]) + field(alone[1]) + field(alone[2])) / 3; };
+    EXPECT_NEAR(m.voc, mean([&](const TaskResult& r) { return r.modes[k].clean.voc; }), 1e-12);
+    EXPECT_NEAR(m.reversed_voc, mean([&](const TaskResult& r) { return r.modes[k].clean.reversed_voc; }), 1e-12);
+    EXPECT_NEAR(m.success_reward, mean([&](const TaskResult& r) { return r.modes[k].clean.success_reward; }),
+                1e-12);
+    EXPECT_NEAR(m.failure_final_progress,
+                mean([&](const TaskResult& r) { return r.modes[k].clean.failure_final_progress; }), 1e-12);
+    EXPECT_NEAR(m.auc, mean([&](const TaskResult& r) { return r.modes[k].clean.auc; }), 1e-12);
+    // The plots show the given reference's rollouts.
+    ASSERT_EQ(rotated[0].modes[k].curves.size(), 3u);
+    EXPECT_EQ(rotated[0].modes[k].curves[0].cumulative_reward, alone[0].modes[k].curves[0].cumulative_reward);
+  }
+  EXPECT_NE(alone[0].modes[1].clean.success_reward, alone[2].modes[1].clean.success_reward);
+}
+
+TEST(PixelComparatorEvaluation, RotationRejectsWhatItCannotMeasure) {
+  const std::string forward = write_folder("forward_rotation", moving_square());
+  EvalOptions options;
+  options.rotate_references = true;
+  EXPECT_THROW(evaluate({pixel_comparator(clip_shape())}, {{"slide", forward, {forward}, {}}}, options), Error);
+  options.audit = false;
+  options.perturbations = {Perturbation::kGlare};
+  EXPECT_THROW(evaluate({pixel_comparator(clip_shape())}, {{"slide", forward, {forward}, {}}}, options), Error);
+  options.perturbations.clear();
+  try {
+    evaluate({pixel_comparator(clip_shape())}, {{"slide", forward, {}, {forward}}}, options);
+    ADD_FAILURE() << "a task without successes was rotated";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("task slide has no success"), std::string::npos) << e.what();
+  }
+  const std::vector<Image> whole = moving_square();
+  const std::string brief = write_folder("brief", {whole.begin(), whole.begin() + kSpan});
+  try {
+    evaluate({pixel_comparator(clip_shape())}, {{"slide", forward, {forward, brief}, {forward}}}, options);
+    ADD_FAILURE() << "a success too short to be a reference was rotated to";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find(brief + ": the reference has 4 frames"), std::string::npos) << e.what();
+  }
 }
 
 }  // namespace

@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
-// Reference and RewardSession on the tiny model: streaming equals batch, frames encoded only when used,
-// thread counts and shared use, bad frames, reset.
+// Reference and RewardSession on the tiny model: streaming equals batch and encoded frames, frames encoded
+// only when used, thread counts and shared use, bad frames, reset.
 #include <cmath>
 #include <thread>
 
@@ -225,6 +225,46 @@ TEST_F(SessionTest, PushBatchRejectsBadInputBeforeChangingAnySession) {
   }
   EXPECT_EQ(a.frames_seen(), 0);
   EXPECT_EQ(b.frames_seen(), 0);
+}
+
+TEST_F(SessionTest, EncodedFramesGiveTheStepsOfTheFramesAgainstEveryReference) {
+  SessionOptions options;
+  options.keep_scores = true;
+  options.score_every = 3;
+  const auto other = Reference::from_frames(model_, views(moving_square(16, 6)));
+  ThreadPool pool(2);
+  const std::vector<std::vector<float>> encoded = model_->encode_frames(views(rollout_frames_), pool);
+  ASSERT_EQ(encoded.size(), rollout_frames_.size());
+  for (const auto& reference : {reference_, other}) {
+    RewardSession by_frame(reference, options), by_encoding(reference, options);
+    std::vector<Step> steps;
+    for (const std::vector<float>& frame : encoded) steps.push_back(by_encoding.push_encoded(frame));
+    expect_same_steps(steps, by_frame.push_all(views(rollout_frames_)));
+    EXPECT_EQ(by_encoding.frames_encoded(), by_frame.frames_encoded());
+  }
+  EXPECT_EQ(encoded[4], model_->encode_frame(views(rollout_frames_)[4], pool));
+}
+
+TEST_F(SessionTest, RejectedEncodingLeavesTheSessionUsable) {
+  SessionOptions options;
+  options.keep_scores = true;
+  RewardSession clean(reference_, options), disturbed(reference_, options);
+  ThreadPool pool(1);
+  const std::vector<std::vector<float>> encoded = model_->encode_frames(views(rollout_frames_), pool);
+  std::vector<Step> steps;
+  for (size_t t = 0; t < encoded.size(); ++t) {
+    if (t == 5) {
+      std::vector<float> short_frame(encoded[t].begin(), encoded[t].end() - 1);
+      try {
+        disturbed.push_encoded(short_frame);
+        FAIL() << "a pooled frame one value short was accepted";
+      } catch (const Error& e) {
+        EXPECT_NE(std::string(e.what()).find("pooled frame has"), std::string::npos) << e.what();
+      }
+    }
+    steps.push_back(disturbed.push_encoded(encoded[t]));
+  }
+  expect_same_steps(steps, push_each(clean));
 }
 
 TEST_F(SessionTest, RejectedFrameLeavesTheSessionUsable) {

@@ -18,7 +18,9 @@ Steps (all outputs under runs/reward-quality/, the page and its plots under docs
   7. `rarm eval` of the shipped model, the pixel baseline and the untrained network on the validation split
      (`rarm-sim benchmark --split validation`: the same plan on other seeds), every reward mode, no probes,
      to show how much the numbers depend on which episodes the set holds;
-  8. the page.
+  8. `rarm eval --rotate-references` of the same comparators on both splits: each successful episode of a
+     task in turn is the reference, so a task's metrics are means over 11 references, not one draw;
+  9. the page.
 Every comparator runs through the same gate: the learned ones with the shipped model's default slack, the
 pixel baseline with the slack the same rule chose for it (both in spread units).
 """
@@ -135,23 +137,32 @@ def verdict(m: dict, pixels: dict) -> list[str]:
     return lines
 
 
+SPLIT_KEYS = [(k, h) for k, h in METRICS if k != "progress_voc"]
+
+
+def split_table(comparators: list[str], test_mean, validation_mean) -> list[str]:
+    """Binary and ungated means of every comparator, each cell test / validation."""
+    lines = ["| reward | comparator | " + " | ".join(f"{h} (test / val.)" for _, h in SPLIT_KEYS) + " |",
+             "|---|---|" + "---|" * len(SPLIT_KEYS)]
+    for mode in ("binary", "ungated"):
+        for c in comparators:
+            test, val = test_mean(c, mode), validation_mean(c, mode)
+            lines.append(f"| {mode} | {c} | "
+                         + " | ".join(f"{fmt(test.get(k))} / {fmt(val.get(k))}" for k, _ in SPLIT_KEYS) + " |")
+    return lines
+
+
 def validation_section(name: str, comparators: list[str], test_mean, validation_mean) -> list[str]:
     """Test-split means beside the validation split's, for every comparator of both, binary and ungated."""
-    keys = [(k, h) for k, h in METRICS if k != "progress_voc"]
     lines = ["", "## The same plan on other seeds (validation split)", "",
              "`rarm-sim benchmark --split validation` renders the benchmark's plan (tasks, policies, roles, "
              "settings) on seeds 2000 higher: another reference and other rollouts per task. Each cell is "
              "test / validation, mean over the four tasks; models, seeds and settings are to be compared on the "
-             "validation split, never on the test split.", "",
-             "| reward | comparator | " + " | ".join(f"{h} (test / val.)" for _, h in keys) + " |",
-             "|---|---|" + "---|" * len(keys)]
-    for mode in ("binary", "ungated"):
-        for c in comparators:
-            test, val = test_mean(c, mode), validation_mean(c, mode)
-            lines.append(f"| {mode} | {c} | " + " | ".join(f"{fmt(test.get(k))} / {fmt(val.get(k))}" for k, _ in keys)
-                         + " |")
+             "validation split, never on the test split.", ""]
+    lines += split_table(comparators, test_mean, validation_mean)
     test, val = test_mean(name, "binary"), validation_mean(name, "binary")
-    gaps = sorted(((abs(val[k] - test[k]), k) for k, _ in keys if val.get(k) is not None and test.get(k) is not None),
+    gaps = sorted(((abs(val[k] - test[k]), k) for k, _ in SPLIT_KEYS
+                   if val.get(k) is not None and test.get(k) is not None),
                   reverse=True)
     if gaps:
         gap, key = gaps[0]
@@ -160,6 +171,27 @@ def validation_section(name: str, comparators: list[str], test_mean, validation_
                   f"reference and ten rollouts per role and task, a mean over four tasks moves this much with the "
                   f"episodes it is measured on. On the validation split, `{name}`:"]
         lines += verdict(val, validation_mean("pixels", "binary"))
+    return lines
+
+
+def rotated_section(name: str, comparators: list[str], test_mean, validation_mean, single_test,
+                    single_validation) -> list[str]:
+    """Means over every successful episode as the reference, on both splits, beside the one-reference means."""
+    lines = ["", "## Every successful episode as the reference", "",
+             "`rarm eval --rotate-references`: each of a task's 11 successful episodes (the reference and the 10 "
+             "successes) is the reference in turn, the other 10 its successes, the failures the same; a task's "
+             "metrics are the means over its 11 references, and the cells are means over the four tasks, test / "
+             "validation. One reference is one draw; these means are what a user's demonstration can be expected "
+             "to give on these tasks.", ""]
+    lines += split_table(comparators, test_mean, validation_mean)
+    for split, rotated, single in (("test", test_mean, single_test), ("validation", validation_mean,
+                                                                      single_validation)):
+        r, o = rotated(name, "binary"), single(name, "binary")
+        lines += ["", f"`{name}` (binary) on the {split} split: VOC {fmt(r.get('voc'))} over all references "
+                  f"against {fmt(o.get('voc'))} with the given reference, failure/success "
+                  f"{fmt(r.get('failure_success_ratio'))} against {fmt(o.get('failure_success_ratio'))}, AUC "
+                  f"{fmt(r.get('auc'))} against {fmt(o.get('auc'))}. Over all references:"]
+        lines += verdict(r, rotated("pixels", "binary"))
     return lines
 
 
@@ -250,10 +282,19 @@ def main() -> None:
              "--pixel-slack", pixel_slack, "--modes", ",".join(MODES), "--no-audit", "--json", validation,
              "--out", work / "validation.md", *clean_every, *common])
 
+    rotated = {}
+    for split, path in (("test", manifest), ("validation", validation_manifest)):
+        rotated[split] = work / f"rotated-{split}.json"
+        if not (args.skip_done and rotated[split].exists()):
+            run([rarm, "eval", "--benchmark", path, "--model", model, "--baselines", f"pixels,{untrained}",
+                 "--pixel-slack", pixel_slack, "--modes", "binary,ungated", "--no-audit", "--rotate-references",
+                 "--json", rotated[split], *clean_every, *common])
+
     write_page(json.loads(clean.read_text())["tasks"], adapted_results,
                [] if args.no_perturb else json.loads(perturbed.read_text())["tasks"], name, slack, unit,
                pixel_slack, args, work, docs, json.loads(by_mode.read_text()),
-               json.loads(validation.read_text())["tasks"])
+               json.loads(validation.read_text())["tasks"],
+               {split: json.loads(path.read_text())["tasks"] for split, path in rotated.items()})
 
 
 def score_rollouts(rarm: pathlib.Path, model: pathlib.Path, manifest: pathlib.Path, out: pathlib.Path,
@@ -325,7 +366,7 @@ def choose_pixel_slack(rarm: pathlib.Path, sim: pathlib.Path, model: pathlib.Pat
 
 def write_page(clean: list[dict], adapted: list[dict], perturbed: list[dict], name: str, slack: float, unit: str,
                pixel_slack: float, args, work: pathlib.Path, docs: pathlib.Path,
-               by_mode: list[dict], validation: list[dict]) -> None:
+               by_mode: list[dict], validation: list[dict], rotated: dict[str, list[dict]]) -> None:
     tasks = [r["task"] for r in clean if r["task"] != "mean" and r["comparator"] == name]
     comparators = list(dict.fromkeys(r["comparator"] for r in clean))
     order = [c for c in comparators if c == "pixels"] + [c for c in comparators if c.endswith("untrained")] + [name]
@@ -375,7 +416,12 @@ def write_page(clean: list[dict], adapted: list[dict], perturbed: list[dict], na
                 if r["task"] == t and r["comparator"] == c and mode in r["modes"]]
         rows += [("mean", c, mean_of(c, mode)) for c in order]
         lines += table(rows)
-    lines += validation_section(name, order[:-1], mean_of, lambda c, mode: mean_of(c, mode, results=validation))
+    def means_on(results: list[dict]):
+        return lambda comparator, mode: mean_of(comparator, mode, results=results)
+
+    lines += validation_section(name, order[:-1], mean_of, means_on(validation))
+    lines += rotated_section(name, order[:-1], means_on(rotated["test"]), means_on(rotated["validation"]), mean_of,
+                             means_on(validation))
     lines += ["", "## Reward-hacking probes (binary; reward relative to the mean success reward)", "",
               "| task | comparator | frozen ↓ | shuffled ↓ | reversed reference ↓ | other task ↓ |", "|---|---|---|---|---|---|"]
     for r in everything:

@@ -66,6 +66,11 @@ class RewardSession {
   /// Pushes a whole rollout at once, encoding its frames in batches; returns the same Steps as pushing them
   /// one by one.
   std::vector<Step> push_all(const std::vector<FrameView>& frames);
+  /// Adds the next frame as its pooled tokens (G²·D floats from `Model::encode_frame(s)` of this session's
+  /// model) and returns the Step that pushing the frame itself gives: one camera stream scored against
+  /// several references of one model is then encoded once. A vector of the wrong size is rejected
+  /// (rarm::Error) and leaves the session as it was.
+  Step push_encoded(const std::vector<float>& pooled_frame);
   /// Starts a new episode: progress 0, frame history cleared. The reference stays.
   void reset();
 
@@ -76,7 +81,7 @@ class RewardSession {
 
   float progress() const noexcept;
   int64_t frames_seen() const noexcept;
-  /// Frames of this episode that went through the encoder (frames no scored clip uses are skipped).
+  /// Frames of this episode that went through the encoder, or came encoded, and that a scored clip uses.
   int64_t frames_encoded() const noexcept;
   const SessionOptions& options() const noexcept;
   const Reference& reference() const noexcept;

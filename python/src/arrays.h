@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
-// Results as numpy arrays: read-only views of data a Python object owns, or arrays that take over a vector.
+// Results as numpy arrays (read-only views of data a Python object owns, or arrays that take over a vector),
+// and float arrays taken as arguments.
 #pragma once
 
 #include <pybind11/numpy.h>
@@ -28,6 +29,13 @@ pybind11::array_t<T> take_as_array(std::vector<T>&& values, std::vector<pybind11
   pybind11::capsule owner(owned.get(), [](void* p) { delete static_cast<std::vector<T>*>(p); });
   owned.release();
   return pybind11::array_t<T>(std::move(shape), data, owner);
+}
+
+/// A float32 array argument, converted (copied) when its dtype or layout differs.
+using FloatArray = pybind11::array_t<float, pybind11::array::c_style | pybind11::array::forcecast>;
+
+inline std::vector<float> to_vector(const FloatArray& array) {
+  return std::vector<float>(array.data(), array.data() + array.size());
 }
 
 }  // namespace rarm::python

@@ -24,8 +24,6 @@ namespace rarm::python {
 
 namespace {
 
-using FloatArray = py::array_t<float, py::array::c_style | py::array::forcecast>;
-
 FileAccess parse_access(const std::string& name) {
   if (name == "auto") return FileAccess::kAuto;
   if (name == "map") return FileAccess::kMap;
@@ -49,10 +47,6 @@ std::shared_ptr<Model> load(const std::filesystem::path& path, const std::string
 
 py::tuple as_tuple(const std::array<float, 3>& values) {
   return py::make_tuple(values[0], values[1], values[2]);
-}
-
-std::vector<float> to_vector(const FloatArray& array) {
-  return std::vector<float>(array.data(), array.data() + array.size());
 }
 
 void bind_config(py::module_& module) {

@@ -161,6 +161,19 @@ void bind_session(py::module_& module) {
           "Pushes a whole rollout ((N, H, W, 3) array or sequence of frames) in batches; returns the same "
           "Steps as pushing the frames one by one.")
       .def(
+          "push_encoded",
+          [](PySession& s, const FloatArray& tokens) {
+            const std::vector<float> pooled = to_vector(tokens);
+            const ExclusiveUse exclusive({&s});
+            py::gil_scoped_release release;
+            return s.session.push_encoded(pooled);
+          },
+          py::arg("tokens"),
+          "Adds the episode's next frame as its pooled tokens, a float32 (G², D) array from "
+          "Model.encode_frame of this session's model; returns the Step that pushing the frame gives. One "
+          "camera stream scored against several references is then encoded once. Tokens of the wrong size "
+          "raise rarm.Error and leave the session as it was.")
+      .def(
           "reset",
           [](PySession& s) {
             const ExclusiveUse exclusive({&s});

@@ -34,6 +34,13 @@ std::vector<Mat> ModelImpl::encode_preprocessed(const std::vector<const float*>&
   return pooled;
 }
 
+Mat to_mat(const std::vector<float>& values, int rows, int cols, const char* what) {
+  RARM_CHECK(values.size() == static_cast<size_t>(rows) * cols, ErrorCode::kShape, what, " has ",
+             values.size(), " values, expected ", rows, "×", cols, " = ",
+             static_cast<size_t>(rows) * cols);
+  return Eigen::Map<const Mat>(values.data(), rows, cols);
+}
+
 }  // namespace detail
 
 namespace {
@@ -45,13 +52,6 @@ io::MapMode map_mode(FileAccess access) {
     case FileAccess::kAuto: break;
   }
   return io::MapMode::kAuto;
-}
-
-Mat to_mat(const std::vector<float>& values, int rows, int cols, const char* what) {
-  RARM_CHECK(values.size() == static_cast<size_t>(rows) * cols, ErrorCode::kShape, what, " has ",
-             values.size(), " values, expected ", rows, "×", cols, " = ",
-             static_cast<size_t>(rows) * cols);
-  return Eigen::Map<const Mat>(values.data(), rows, cols);
 }
 
 std::vector<float> to_vector(const Mat& m) { return std::vector<float>(m.data(), m.data() + m.size()); }
@@ -115,12 +115,19 @@ std::vector<float> Model::encode_frame(const FrameView& frame, ThreadPool& pool)
   return to_vector(impl_->encode_frame(frame, pool));
 }
 
+std::vector<std::vector<float>> Model::encode_frames(const std::vector<FrameView>& frames,
+                                                    ThreadPool& pool) const {
+  std::vector<std::vector<float>> out;
+  for (const Mat& m : impl_->encode_frames(frames, pool)) out.push_back(to_vector(m));
+  return out;
+}
+
 std::vector<float> Model::encode_clip(const std::vector<std::vector<float>>& pooled_frames,
                                       ThreadPool& pool) const {
   const ModelConfig& c = config();
   std::vector<Mat> frames;
   for (const auto& f : pooled_frames) {
-    frames.push_back(to_mat(f, c.pooled_tokens(), c.encoder_dim, "pooled frame"));
+    frames.push_back(detail::to_mat(f, c.pooled_tokens(), c.encoder_dim, "pooled frame"));
   }
   std::vector<const Mat*> views;
   for (const Mat& m : frames) views.push_back(&m);
@@ -131,9 +138,9 @@ float Model::compare(const std::vector<float>& x_clip, const std::vector<float>&
                      ThreadPool& pool) const {
   const ModelConfig& c = config();
   const Comparator& comparator = impl_->comparator;
-  const QueryClip q = comparator.query(to_mat(x_clip, c.clip_tokens(), c.temporal_dim, "x clip"), pool);
+  const QueryClip q = comparator.query(detail::to_mat(x_clip, c.clip_tokens(), c.temporal_dim, "x clip"), pool);
   const ReferenceClip r =
-      comparator.reference(to_mat(y_clip, c.clip_tokens(), c.temporal_dim, "y clip"), pool);
+      comparator.reference(detail::to_mat(y_clip, c.clip_tokens(), c.temporal_dim, "y clip"), pool);
   return comparator.score(q, r);
 }
 

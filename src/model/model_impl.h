@@ -45,4 +45,8 @@ struct ModelImpl {
   std::vector<Mat> encode_preprocessed(const std::vector<const float*>& pixels, ThreadPool& pool) const;
 };
 
+/// `values` as a rows×cols matrix; throws rarm::Error(kShape) naming `what` when the count differs.
+Mat to_mat(const std::vector<float>& values, int rows, int cols, const char* what);
+
+
 }  // namespace rarm::detail

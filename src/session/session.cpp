@@ -150,6 +150,12 @@ Step RewardSession::push(const FrameView& frame) {
   return s.advance(needed ? &s.encoded : nullptr, s.pool());
 }
 
+Step RewardSession::push_encoded(const std::vector<float>& pooled_frame) {
+  State& s = *state_;
+  s.encoded = detail::to_mat(pooled_frame, s.config().pooled_tokens(), s.config().encoder_dim, "pooled frame");
+  return s.advance(s.is_needed(s.frames_seen) ? &s.encoded : nullptr, s.pool());
+}
+
 std::vector<Step> RewardSession::push_all(const std::vector<FrameView>& frames) {
   State& s = *state_;
   for (size_t f = 0; f < frames.size(); ++f) validate_numbered(frames[f], f, "frame");

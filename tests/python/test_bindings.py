@@ -311,6 +311,18 @@ def test_push_equals_push_all(reference, rollout):
     assert one_by_one.progress == pushed[-1].progress
 
 
+def test_push_encoded_equals_push_for_every_reference(model, reference, rollout):
+    tokens = [model.encode_frame(frame) for frame in rollout]
+    for ref in (reference, rarm.Reference.from_frames(moving_square(16, speed=0.5), model)):
+        by_frame = rarm.RewardSession(ref, keep_scores=True, score_every=3)
+        by_tokens = rarm.RewardSession(ref, keep_scores=True, score_every=3)
+        assert_same_steps([by_tokens.push_encoded(t) for t in tokens], by_frame.push_all(rollout))
+    session = rarm.RewardSession(reference)
+    with pytest.raises(rarm.Error, match="pooled frame has"):
+        session.push_encoded(tokens[0][:-1])
+    assert session.frames_seen == 0
+
+
 def test_steps_follow_the_gate(reference, rollout):
     """model.md §3 replayed in numpy from the score rows: best match, confidence gate, monotone progress."""
     progress = 0.0

@@ -1,6 +1,7 @@
 # SPDX-License-Identifier: Apache-2.0
-"""tools/reward_quality.py's tables: rewards by failure mode, test split beside validation split (hand-made rows)."""
-from reward_quality import failure_mode_table, validation_section
+"""tools/reward_quality.py's tables: rewards by failure mode, test split beside validation split, all references
+beside the given one (hand-made rows)."""
+from reward_quality import failure_mode_table, rotated_section, validation_section
 
 
 def row(task, role, reward, mode="none", policy="success", progress=1.0):
@@ -45,3 +46,22 @@ def test_validation_section_pairs_the_splits_and_names_the_largest_gap():
     # The targets are judged again on the validation split's means.
     assert "- voc 0.53 (target >= 0.8): missed" in lines
     assert "- failure success ratio 1.21 (target <= 0.5): missed" in lines
+
+
+def test_rotated_section_sets_all_references_beside_the_given_one():
+    def means(voc, ratio, auc=0.6):
+        return {"voc": voc, "reversed_voc": -0.5, "progress_voc": 0.9, "failure_success_ratio": ratio, "auc": auc}
+
+    rotated = {"test": {"model": means(0.61, 0.82), "pixels": means(0.10, 2.0)},
+               "validation": {"model": means(0.58, 0.91, 0.62), "pixels": means(0.11, 3.0)}}
+    single = {"test": {"model": means(0.66, 0.77)}, "validation": {"model": means(0.53, 1.21, 0.50)}}
+    lines = rotated_section("model", ["pixels", "model"], lambda c, mode: rotated["test"][c],
+                            lambda c, mode: rotated["validation"][c], lambda c, mode: single["test"][c],
+                            lambda c, mode: single["validation"][c])
+    assert "| binary | model | 0.61 / 0.58 | -0.50 / -0.50 | 0.82 / 0.91 | 0.60 / 0.62 |" in lines
+    on_validation = next(line for line in lines if "on the validation split" in line)
+    assert "VOC 0.58 over all references against 0.53 with the given reference" in on_validation
+    assert "failure/success 0.91 against 1.21, AUC 0.62 against 0.50" in on_validation
+    assert lines.count("- voc 0.61 (target >= 0.8): missed") == 1
+    # Reversed VOC ties with the pixels' here: a tie is not a win.
+    assert "- beats the pixel baseline on 3 of 4 mean metrics (voc, failure_success_ratio, auc)" in lines
