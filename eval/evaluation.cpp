@@ -277,6 +277,10 @@ TaskResult rotated_task(const RolloutScorer& scorer, const RolloutSet& set, cons
   TaskResult result = mean_of(rows);
   result.task = set.task;
   result.references = static_cast<int>(episodes.size());
+  result.reference_videos = episodes;
+  for (size_t k = 0; k < options.modes.size(); ++k) {
+    for (const TaskResult& r : per_reference) result.modes[k].per_reference.push_back(r.modes[k].clean);
+  }
   result.reference_clips = static_cast<int>(scorer.calibration(0).progress_labels.size());
   for (size_t k = 0; k < options.modes.size(); ++k) {
     auto curve = [&](const std::string& name, bool success, const std::vector<Step>& steps) {

@@ -77,6 +77,9 @@ struct ModeResult {
   std::vector<std::pair<Perturbation, Metrics>> perturbed;
   Audit audit;
   std::vector<Curve> curves;  ///< clean rollouts
+  /// With rotated references: each reference's clean metrics, in the order of TaskResult::reference_videos
+  /// (`clean` is their mean).
+  std::vector<Metrics> per_reference;
 };
 
 struct TaskResult {
@@ -84,6 +87,7 @@ struct TaskResult {
   std::string comparator;  ///< Comparator::name
   int reference_clips = 0;  ///< of the given reference
   int references = 1;       ///< how many references the metrics are the mean over
+  std::vector<std::string> reference_videos;  ///< with rotated references: the given one, then each success
   std::vector<ModeResult> modes;
 };
 

@@ -103,8 +103,11 @@ std::string json_report(const std::vector<TaskResult>& results) {
     for (const ModeResult& m : r.modes) {
       nlohmann::json perturbed = nlohmann::json::object();
       for (const auto& [p, metrics] : m.perturbed) perturbed[perturbation_name(p)] = metrics_json(metrics);
+      nlohmann::json per_reference = nlohmann::json::array();
+      for (const Metrics& metrics : m.per_reference) per_reference.push_back(metrics_json(metrics));
       modes[reward_mode_name(m.mode)] = {
           {"clean", metrics_json(m.clean)},
+          {"per_reference", per_reference},
           {"perturbed", perturbed},
           {"audit",
            {{"frozen", number(m.audit.frozen)},
@@ -116,6 +119,7 @@ std::string json_report(const std::vector<TaskResult>& results) {
                      {"comparator", r.comparator},
                      {"reference_clips", r.reference_clips},
                      {"references", r.references},
+                     {"reference_videos", r.reference_videos},
                      {"modes", modes}});
   }
   return nlohmann::json{{"tasks", tasks}}.dump(2);

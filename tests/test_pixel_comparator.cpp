@@ -287,6 +287,7 @@ TEST(PixelComparatorEvaluation, RotatedReferencesGiveTheMeanOverEachReference) {
   const std::vector<TaskResult> rotated = evaluate(pixels, {{"slide", left, {right, whole}, {still}}}, options);
   ASSERT_EQ(rotated.size(), 1u);
   EXPECT_EQ(rotated[0].references, 3);
+  EXPECT_EQ(rotated[0].reference_videos, (std::vector<std::string>{left, right, whole}));
   EXPECT_EQ(rotated[0].task, "slide");
   for (size_t k = 0; k < options.modes.size(); ++k) {
     SCOPED_TRACE(reward_mode_name(options.modes[k]));
@@ -299,6 +300,11 @@ TEST(PixelComparatorEvaluation, RotatedReferencesGiveTheMeanOverEachReference) {
     EXPECT_NEAR(m.failure_final_progress,
                 mean([&](const TaskResult& r) { return r.modes[k].clean.failure_final_progress; }), 1e-12);
     EXPECT_NEAR(m.auc, mean([&](const TaskResult& r) { return r.modes[k].clean.auc; }), 1e-12);
+    ASSERT_EQ(rotated[0].modes[k].per_reference.size(), 3u);
+    for (size_t r = 0; r < 3; ++r) {
+      EXPECT_EQ(rotated[0].modes[k].per_reference[r].voc, alone[r].modes[k].clean.voc) << "reference " << r;
+      EXPECT_EQ(rotated[0].modes[k].per_reference[r].success_reward, alone[r].modes[k].clean.success_reward);
+    }
     // The plots show the given reference's rollouts.
     ASSERT_EQ(rotated[0].modes[k].curves.size(), 3u);
     EXPECT_EQ(rotated[0].modes[k].curves[0].cumulative_reward, alone[0].modes[k].curves[0].cumulative_reward);

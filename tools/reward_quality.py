@@ -195,6 +195,34 @@ def rotated_section(name: str, comparators: list[str], test_mean, validation_mea
     return lines
 
 
+def reference_spread(name: str, rows: list[dict], split: str) -> list[str]:
+    """How much one reference draw moves `name`'s binary metrics: per task the range over its references, and
+    the standard deviation of a four-task mean with one reference drawn per task."""
+    tasks = [r for r in rows if r["comparator"] == name and r["task"] != "mean"
+             and r["modes"]["binary"].get("per_reference")]
+    keys = SPLIT_KEYS
+    lines = ["", f"`{name}` (binary, {split} split) over the references of each task, lowest – highest:", "",
+             "| task | references | " + " | ".join(h for _, h in keys) + " |", "|---|---|" + "---|" * len(keys)]
+    spread = {k: None for k, _ in keys}
+    for r in tasks:
+        per_reference = r["modes"]["binary"]["per_reference"]
+        cells = []
+        for k, _ in keys:
+            values = [m[k] for m in per_reference if m.get(k) is not None]
+            cells.append(f"{fmt(min(values))} – {fmt(max(values))}" if values else "—")
+            if len(values) > 1:
+                mean = sum(values) / len(values)
+                spread[k] = (spread[k] or 0.0) + sum((v - mean) ** 2 for v in values) / len(values)
+        lines.append(f"| {r['task']} | {len(per_reference)} | " + " | ".join(cells) + " |")
+    if tasks:
+        sd = {k: None if spread[k] is None else spread[k] ** 0.5 / len(tasks) for k, _ in keys}
+        lines += ["", f"With one reference per task, as in the other tables of this page, the mean over the "
+                  f"{len(tasks)} tasks moves with which successful episode is the reference: its standard deviation "
+                  f"over that draw (these rollouts fixed) is "
+                  + ", ".join(f"{fmt(sd[k])} ({k.replace('_', ' ')})" for k, _ in keys) + "."]
+    return lines
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--build", type=pathlib.Path, default=ROOT / "build")
@@ -422,6 +450,8 @@ def write_page(clean: list[dict], adapted: list[dict], perturbed: list[dict], na
     lines += validation_section(name, order[:-1], mean_of, means_on(validation))
     lines += rotated_section(name, order[:-1], means_on(rotated["test"]), means_on(rotated["validation"]), mean_of,
                              means_on(validation))
+    for split in ("test", "validation"):
+        lines += reference_spread(name, rotated[split], split)
     lines += ["", "## Reward-hacking probes (binary; reward relative to the mean success reward)", "",
               "| task | comparator | frozen ↓ | shuffled ↓ | reversed reference ↓ | other task ↓ |", "|---|---|---|---|---|---|"]
     for r in everything:

@@ -1,7 +1,7 @@
 # SPDX-License-Identifier: Apache-2.0
 """tools/reward_quality.py's tables: rewards by failure mode, test split beside validation split, all references
 beside the given one (hand-made rows)."""
-from reward_quality import failure_mode_table, rotated_section, validation_section
+from reward_quality import failure_mode_table, reference_spread, rotated_section, validation_section
 
 
 def row(task, role, reward, mode="none", policy="success", progress=1.0):
@@ -65,3 +65,22 @@ def test_rotated_section_sets_all_references_beside_the_given_one():
     assert lines.count("- voc 0.61 (target >= 0.8): missed") == 1
     # Reversed VOC ties with the pixels' here: a tie is not a win.
     assert "- beats the pixel baseline on 3 of 4 mean metrics (voc, failure_success_ratio, auc)" in lines
+
+
+def test_reference_spread_gives_ranges_and_the_spread_of_a_one_reference_mean():
+    def metrics(voc, ratio):
+        return {"voc": voc, "reversed_voc": -0.5, "failure_success_ratio": ratio, "auc": None}
+
+    def task(name, per_reference):
+        return {"task": name, "comparator": "model", "modes": {"binary": {"per_reference": per_reference}}}
+
+    rows = [task("a", [metrics(0.2, 1.0), metrics(0.6, 0.6)]), task("b", [metrics(0.5, 0.8), metrics(0.5, 0.8)]),
+            {"task": "mean", "comparator": "model", "modes": {"binary": {"per_reference": []}}},
+            task("c", [])]
+    lines = reference_spread("model", rows, "test")
+    assert "| a | 2 | 0.20 – 0.60 | -0.50 – -0.50 | 0.60 – 1.00 | — |" in lines
+    assert "| b | 2 | 0.50 – 0.50 | -0.50 – -0.50 | 0.80 – 0.80 | — |" in lines
+    assert not any(line.startswith("| c |") for line in lines)
+    # Task a's references are 0.2 apart from their mean, b's agree: sd of the two-task mean = 0.2 / 2.
+    summary = lines[-1]
+    assert "0.10 (voc), 0.00 (reversed voc), 0.10 (failure success ratio), — (auc)." in summary
