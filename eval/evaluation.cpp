@@ -278,11 +278,9 @@ TaskResult rotated_task(const RolloutScorer& scorer, const RolloutSet& set, cons
   result.task = set.task;
   result.references = static_cast<int>(episodes.size());
   result.reference_videos = episodes;
-  for (size_t k = 0; k < options.modes.size(); ++k) {
-    for (const TaskResult& r : per_reference) result.modes[k].per_reference.push_back(r.modes[k].clean);
-  }
   result.reference_clips = static_cast<int>(scorer.calibration(0).progress_labels.size());
   for (size_t k = 0; k < options.modes.size(); ++k) {
+    for (const TaskResult& r : per_reference) result.modes[k].per_reference.push_back(r.modes[k].clean);
     auto curve = [&](const std::string& name, bool success, const std::vector<Step>& steps) {
       const Replay r = replay(steps, scorer.calibration(0), options.modes[k]);
       result.modes[k].curves.push_back({name, success, r.cumulative});

@@ -169,7 +169,8 @@ def validation_section(name: str, comparators: list[str], test_mean, validation_
         lines += ["", f"The largest gap of `{name}` (binary) between the splits is {key.replace('_', ' ')}: "
                   f"{fmt(test[key])} on the test split, {fmt(val[key])} on validation ({gap:.2f} apart). With one "
                   f"reference and ten rollouts per role and task, a mean over four tasks moves this much with the "
-                  f"episodes it is measured on. On the validation split, `{name}`:"]
+                  f"episodes it is measured on; the next section shows how much of it is the draw of the reference. "
+                  f"On the validation split, `{name}`:"]
         lines += verdict(val, validation_mean("pixels", "binary"))
     return lines
 
@@ -181,8 +182,8 @@ def rotated_section(name: str, comparators: list[str], test_mean, validation_mea
              "`rarm eval --rotate-references`: each of a task's 11 successful episodes (the reference and the 10 "
              "successes) is the reference in turn, the other 10 its successes, the failures the same; a task's "
              "metrics are the means over its 11 references, and the cells are means over the four tasks, test / "
-             "validation. One reference is one draw; these means are what a user's demonstration can be expected "
-             "to give on these tasks.", ""]
+             "validation. One reference is one draw of the demonstration a user would give; these means weigh that "
+             "draw less.", ""]
     lines += split_table(comparators, test_mean, validation_mean)
     for split, rotated, single in (("test", test_mean, single_test), ("validation", validation_mean,
                                                                       single_validation)):
