@@ -243,6 +243,14 @@ TEST_F(SessionTest, EncodedFramesGiveTheStepsOfTheFramesAgainstEveryReference) {
     EXPECT_EQ(by_encoding.frames_encoded(), by_frame.frames_encoded());
   }
   EXPECT_EQ(encoded[4], model_->encode_frame(views(rollout_frames_)[4], pool));
+  std::vector<FrameView> broken = views(rollout_frames_);
+  broken[2].data = nullptr;
+  try {
+    model_->encode_frames(broken, pool);
+    FAIL() << "a frame without pixels was encoded";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("frame 2: frame has no pixel data"), std::string::npos) << e.what();
+  }
 }
 
 TEST_F(SessionTest, RejectedEncodingLeavesTheSessionUsable) {

@@ -117,6 +117,7 @@ std::vector<float> Model::encode_frame(const FrameView& frame, ThreadPool& pool)
 
 std::vector<std::vector<float>> Model::encode_frames(const std::vector<FrameView>& frames,
                                                     ThreadPool& pool) const {
+  for (size_t f = 0; f < frames.size(); ++f) validate_numbered_frame(frames[f], f, "frame");
   std::vector<std::vector<float>> out;
   for (const Mat& m : impl_->encode_frames(frames, pool)) out.push_back(to_vector(m));
   return out;

@@ -16,6 +16,14 @@ void validate_frame(const FrameView& f) {
              f.width);
 }
 
+void validate_numbered_frame(const FrameView& frame, size_t index, const char* what) {
+  try {
+    validate_frame(frame);
+  } catch (const Error& e) {
+    throw Error(e.code(), str_cat(what, " ", index, ": ", e.message()));
+  }
+}
+
 void preprocess_frame(const FrameView& frame, const ModelConfig& config, float* out) {
   validate_frame(frame);
   const size_t stride = frame.row_stride ? frame.row_stride : static_cast<size_t>(frame.width) * 3;

@@ -11,4 +11,7 @@ namespace rarm {
 /// /255, per-channel (x − mean)/std; writes 3·S·S floats, channel-major (CHW, RGB), to `out`.
 void preprocess_frame(const FrameView& frame, const ModelConfig& config, float* out);
 
+/// validate_frame, its error prefixed with "`what` `index`: " (e.g. "reference frame 7: …").
+void validate_numbered_frame(const FrameView& frame, size_t index, const char* what);
+
 }  // namespace rarm

@@ -41,13 +41,7 @@ std::shared_ptr<const Reference> Reference::from_frames(std::shared_ptr<const Mo
   RARM_CHECK(static_cast<int64_t>(frames.size()) > span, ErrorCode::kArgument, "the reference has ",
              frames.size(), " frames; a clip of ", c.clip_length, " frames at stride ", stride,
              " needs at least ", span + 1);
-  for (size_t f = 0; f < frames.size(); ++f) {
-    try {
-      validate_frame(frames[f]);
-    } catch (const Error& e) {
-      throw Error(e.code(), str_cat("reference frame ", f, ": ", e.message()));
-    }
-  }
+  for (size_t f = 0; f < frames.size(); ++f) validate_numbered_frame(frames[f], f, "reference frame");
   const double slack = options.slack.value_or(c.gate_slack);
   // calibrate_gate checks the slack too, but only after the encoding: a bad one should not cost it.
   RARM_CHECK(std::isfinite(slack) && slack >= 0, ErrorCode::kArgument,

@@ -121,14 +121,6 @@ void validate_options(const SessionOptions& o) {
              o.n_threads);
 }
 
-void validate_numbered(const FrameView& frame, size_t index, const char* what) {
-  try {
-    validate_frame(frame);
-  } catch (const Error& e) {
-    throw Error(e.code(), str_cat(what, " ", index, ": ", e.message()));
-  }
-}
-
 }  // namespace
 
 RewardSession::RewardSession(std::shared_ptr<const Reference> reference, const SessionOptions& options) {
@@ -158,7 +150,7 @@ Step RewardSession::push_encoded(const std::vector<float>& pooled_frame) {
 
 std::vector<Step> RewardSession::push_all(const std::vector<FrameView>& frames) {
   State& s = *state_;
-  for (size_t f = 0; f < frames.size(); ++f) validate_numbered(frames[f], f, "frame");
+  for (size_t f = 0; f < frames.size(); ++f) validate_numbered_frame(frames[f], f, "frame");
   // Encode every needed frame first, in batches, then step through the rollout.
   std::vector<FrameView> needed;
   std::vector<size_t> needed_index;
@@ -190,7 +182,7 @@ std::vector<Step> RewardSession::push_batch(const std::vector<RewardSession*>& s
     RARM_CHECK(sessions[i] != nullptr, ErrorCode::kArgument, "push_batch: session ", i, " is null");
     RARM_CHECK(distinct.insert(sessions[i]).second, ErrorCode::kArgument, "push_batch: session ", i,
                " appears twice");
-    validate_numbered(frames[i], i, "frame of session");
+    validate_numbered_frame(frames[i], i, "frame of session");
   }
   // Frames are batched per model: sessions may be rewarded against references of different models.
   std::vector<Mat> pooled(sessions.size());
