@@ -46,8 +46,8 @@ std::string file_stem(const std::string& path) { return std::filesystem::path(pa
 eval::Comparator pixel_baseline(const ModelConfig& like, std::optional<double> slack) {
   eval::Comparator pixels = eval::pixel_comparator(like);
   if (!slack) return pixels;
-  pixels.calibrate = [calibrate = pixels.calibrate, slack](const std::vector<const std::vector<Image>*>& references,
-                                                          eval::ScoringOptions options) {
+  pixels.calibrate = [calibrate = pixels.calibrate, slack](
+                          const std::vector<const std::vector<Image>*>& references, eval::ScoringOptions options) {
     options.reference.slack = *slack;
     options.reference.slack_unit = SlackUnit::kSpread;
     return calibrate(references, options);
@@ -141,9 +141,6 @@ int run_eval(const std::vector<std::string>& argv) {
   options.perturbations = parse_perturbations(args.get("perturb"));
   options.audit = !args.has("no-audit");
   options.rotate_references = args.has("rotate-references");
-  if (options.rotate_references && (options.audit || !options.perturbations.empty())) {
-    throw UsageError("--rotate-references measures clean rollouts only: give --no-audit and no --perturb");
-  }
   options.scoring.reference = reference_options(args);
   options.scoring.score_every = args.get_int("score-every", 1, 1);
   options.scoring.n_threads = thread_count(args);

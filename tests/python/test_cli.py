@@ -324,6 +324,31 @@ def test_eval_from_a_manifest_reports_every_mode_and_condition(tmp_path):
             assert cv2.imread(str(tmp_path / "plots" / f"slide_{comparator}_{mode}.png")) is not None
 
 
+def test_eval_rotates_the_reference_through_the_successes(tmp_path):
+    for name, frames, seed in [("ref.mp4", 12, 1), ("ok1.mp4", 14, 2), ("ok2.mp4", 13, 3), ("bad.mp4", 12, 4)]:
+        write_video(tmp_path / name, frames, seed)
+    (tmp_path / "manifest.json").write_text(json.dumps({"episodes": [
+        {"task": "slide", "role": "reference", "video": "ref.mp4"},
+        {"task": "slide", "role": "success", "video": "ok1.mp4"},
+        {"task": "slide", "role": "success", "video": "ok2.mp4"},
+        {"task": "slide", "role": "failure", "video": "bad.mp4"},
+    ]}))
+    common = ["eval", "--benchmark", tmp_path / "manifest.json", "--model", MODEL, "--quiet", "--modes",
+              "binary,ungated"]
+    result = run(*common, "--no-audit", "--rotate-references", "--json", tmp_path / "r.json")
+    assert "the mean over its references" in result.stdout
+    slide = json.loads((tmp_path / "r.json").read_text())["tasks"][0]
+    assert slide["references"] == 3
+    assert [pathlib.Path(v).name for v in slide["reference_videos"]] == ["ref.mp4", "ok1.mp4", "ok2.mp4"]
+    for mode in ("binary", "ungated"):
+        per_reference = slide["modes"][mode]["per_reference"]
+        assert len(per_reference) == 3
+        assert slide["modes"][mode]["clean"]["success_reward"] == pytest.approx(
+            sum(m["success_reward"] for m in per_reference) / 3)
+    refused = run(*common, "--rotate-references", expect=1)
+    assert "rotating the references measures clean rollouts only" in refused.stderr
+
+
 def test_eval_baselines_none_a_checkpoint_and_bad_lists(tmp_path, videos):
     untrained = tmp_path / "untrained.safetensors"
     untrained.write_bytes(MODEL.read_bytes())
