@@ -164,6 +164,27 @@ void bind_model(py::module_& module) {
           py::arg("frame"), py::kw_only(), py::arg("bgr") = false, py::arg("threads") = 1,
           "Pooled frame tokens: float32 (G², D).")
       .def(
+          "encode_frames",
+          [](const Model& model, const py::object& frames, bool bgr, int threads) {
+            const BorrowedFrames borrowed = borrow_frames(frames, bgr);
+            std::vector<std::vector<float>> encoded;
+            {
+              py::gil_scoped_release release;
+              ThreadPool pool(threads);
+              encoded = model.encode_frames(borrowed.views, pool);
+            }
+            const ModelConfig& c = model.config();
+            const size_t size = static_cast<size_t>(c.pooled_tokens()) * c.encoder_dim;
+            std::vector<float> tokens;
+            tokens.reserve(encoded.size() * size);
+            for (const std::vector<float>& frame : encoded) tokens.insert(tokens.end(), frame.begin(), frame.end());
+            return take_as_array(std::move(tokens), {static_cast<py::ssize_t>(encoded.size()), c.pooled_tokens(),
+                                                     c.encoder_dim});
+          },
+          py::arg("frames"), py::kw_only(), py::arg("bgr") = false, py::arg("threads") = 1,
+          "Pooled tokens of many frames ((N, H, W, 3) array or sequence of frames) encoded as one batch: "
+          "float32 (N, G², D), each what encode_frame gives; RewardSession.push_encoded takes them row by row.")
+      .def(
           "encode_clip",
           [](const Model& model, const std::vector<FloatArray>& pooled_frames, int threads) {
             std::vector<std::vector<float>> frames;

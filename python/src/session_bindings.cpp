@@ -170,9 +170,9 @@ void bind_session(py::module_& module) {
           },
           py::arg("tokens"),
           "Adds the episode's next frame as its pooled tokens, a float32 (G², D) array from "
-          "Model.encode_frame of this session's model; returns the Step that pushing the frame gives. One "
-          "camera stream scored against several references is then encoded once. Tokens of the wrong size "
-          "raise rarm.Error and leave the session as it was.")
+          "Model.encode_frame (or a row of Model.encode_frames) of this session's model; returns the Step "
+          "that pushing the frame gives. One camera stream scored against several references is then encoded "
+          "once. Tokens of the wrong size raise rarm.Error and leave the session as it was.")
       .def(
           "reset",
           [](PySession& s) {

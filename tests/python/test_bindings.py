@@ -312,7 +312,9 @@ def test_push_equals_push_all(reference, rollout):
 
 
 def test_push_encoded_equals_push_for_every_reference(model, reference, rollout):
-    tokens = [model.encode_frame(frame) for frame in rollout]
+    tokens = model.encode_frames(rollout, threads=2)
+    assert tokens.shape == (len(rollout), *model.encode_frame(rollout[0]).shape)
+    np.testing.assert_array_equal(tokens[3], model.encode_frame(rollout[3]))
     for ref in (reference, rarm.Reference.from_frames(moving_square(16, speed=0.5), model)):
         by_frame = rarm.RewardSession(ref, keep_scores=True, score_every=3)
         by_tokens = rarm.RewardSession(ref, keep_scores=True, score_every=3)
@@ -321,6 +323,8 @@ def test_push_encoded_equals_push_for_every_reference(model, reference, rollout)
     with pytest.raises(rarm.Error, match="pooled frame has"):
         session.push_encoded(tokens[0][:-1])
     assert session.frames_seen == 0
+    with pytest.raises(rarm.Error, match="frame 1"):
+        model.encode_frames([rollout[0], rollout[1][:, :, :2]])
 
 
 def test_steps_follow_the_gate(reference, rollout):
