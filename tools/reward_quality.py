@@ -201,26 +201,26 @@ def reference_spread(name: str, rows: list[dict], split: str) -> list[str]:
     the standard deviation of a four-task mean with one reference drawn per task."""
     tasks = [r for r in rows if r["comparator"] == name and r["task"] != "mean"
              and r["modes"]["binary"].get("per_reference")]
-    keys = SPLIT_KEYS
     lines = ["", f"`{name}` (binary, {split} split) over the references of each task, lowest – highest:", "",
-             "| task | references | " + " | ".join(h for _, h in keys) + " |", "|---|---|" + "---|" * len(keys)]
-    spread = {k: None for k, _ in keys}
+             "| task | references | " + " | ".join(h for _, h in SPLIT_KEYS) + " |",
+             "|---|---|" + "---|" * len(SPLIT_KEYS)]
+    spread = {k: None for k, _ in SPLIT_KEYS}
     for r in tasks:
         per_reference = r["modes"]["binary"]["per_reference"]
         cells = []
-        for k, _ in keys:
+        for k, _ in SPLIT_KEYS:
             values = [m[k] for m in per_reference if m.get(k) is not None]
             cells.append(f"{fmt(min(values))} – {fmt(max(values))}" if values else "—")
-            if len(values) > 1:
+            if values:
                 mean = sum(values) / len(values)
                 spread[k] = (spread[k] or 0.0) + sum((v - mean) ** 2 for v in values) / len(values)
         lines.append(f"| {r['task']} | {len(per_reference)} | " + " | ".join(cells) + " |")
     if tasks:
-        sd = {k: None if spread[k] is None else spread[k] ** 0.5 / len(tasks) for k, _ in keys}
+        sd = {k: None if spread[k] is None else spread[k] ** 0.5 / len(tasks) for k, _ in SPLIT_KEYS}
         lines += ["", f"With one reference per task, as in the other tables of this page, the mean over the "
                   f"{len(tasks)} tasks moves with which successful episode is the reference: its standard deviation "
                   f"over that draw (these rollouts fixed) is "
-                  + ", ".join(f"{fmt(sd[k])} ({k.replace('_', ' ')})" for k, _ in keys) + "."]
+                  + ", ".join(f"{fmt(sd[k])} ({k.replace('_', ' ')})" for k, _ in SPLIT_KEYS) + "."]
     return lines
 
 
@@ -268,13 +268,13 @@ def main() -> None:
     common = ["--window-step", args.window_step, "--slack", slack, "--slack-unit", unit, "--threads",
               args.threads, "--quiet"]
     clean_every = ["--score-every", args.score_every]
+    # The shipped model with the pixel baseline and the untrained network beside it.
+    compared = ["--model", model, "--baselines", f"pixels,{untrained}", "--pixel-slack", pixel_slack]
 
     clean = work / "clean.json"
     if not (args.skip_done and clean.exists()):
-        run([rarm, "eval", "--benchmark", manifest, "--model", model, "--baselines", f"pixels,{untrained}",
-             "--pixel-slack", pixel_slack, "--modes", ",".join(MODES), "--json", clean, "--out", work / "clean.md",
-             "--plots", work / "plots",
-             *clean_every, *common])
+        run([rarm, "eval", "--benchmark", manifest, *compared, "--modes", ",".join(MODES), "--json", clean,
+             "--out", work / "clean.md", "--plots", work / "plots", *clean_every, *common])
 
     sets = benchmark_sets(manifest)
     adapted_results = []
@@ -307,17 +307,15 @@ def main() -> None:
 
     validation = work / "validation.json"
     if not (args.skip_done and validation.exists()):
-        run([rarm, "eval", "--benchmark", validation_manifest, "--model", model, "--baselines", f"pixels,{untrained}",
-             "--pixel-slack", pixel_slack, "--modes", ",".join(MODES), "--no-audit", "--json", validation,
-             "--out", work / "validation.md", *clean_every, *common])
+        run([rarm, "eval", "--benchmark", validation_manifest, *compared, "--modes", ",".join(MODES), "--no-audit",
+             "--json", validation, "--out", work / "validation.md", *clean_every, *common])
 
     rotated = {}
     for split, path in (("test", manifest), ("validation", validation_manifest)):
         rotated[split] = work / f"rotated-{split}.json"
         if not (args.skip_done and rotated[split].exists()):
-            run([rarm, "eval", "--benchmark", path, "--model", model, "--baselines", f"pixels,{untrained}",
-                 "--pixel-slack", pixel_slack, "--modes", "binary,ungated", "--no-audit", "--rotate-references",
-                 "--json", rotated[split], *clean_every, *common])
+            run([rarm, "eval", "--benchmark", path, *compared, "--modes", "binary,ungated", "--no-audit",
+                 "--rotate-references", "--json", rotated[split], *clean_every, *common])
 
     write_page(json.loads(clean.read_text())["tasks"], adapted_results,
                [] if args.no_perturb else json.loads(perturbed.read_text())["tasks"], name, slack, unit,
@@ -445,6 +443,7 @@ def write_page(clean: list[dict], adapted: list[dict], perturbed: list[dict], na
                 if r["task"] == t and r["comparator"] == c and mode in r["modes"]]
         rows += [("mean", c, mean_of(c, mode)) for c in order]
         lines += table(rows)
+
     def means_on(results: list[dict]):
         return lambda comparator, mode: mean_of(comparator, mode, results=results)
 

@@ -48,5 +48,4 @@ struct ModelImpl {
 /// `values` as a rows×cols matrix; throws rarm::Error(kShape) naming `what` when the count differs.
 Mat to_mat(const std::vector<float>& values, int rows, int cols, const char* what);
 
-
 }  // namespace rarm::detail
