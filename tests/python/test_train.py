@@ -3,6 +3,9 @@
 video loader and the loss."""
 import dataclasses
 import json
+import pathlib
+import subprocess
+import sys
 
 import cv2
 import numpy as np
@@ -10,12 +13,14 @@ import pytest
 import torch
 
 import make_tiny_model
+from rarm_ref import checkpoint
 from rarm_ref.model import RarmModel
 from train.loss import snn_loss, snn_loss_on_clips
 from train.sampler import (ANCHOR, DISJOINT, POSITIVE, REVERSED, STILL, ClipSampler, SamplerConfig, clip_roles,
                            min_frames)
 from train.videos import load_videos
 
+TOOLS = pathlib.Path(__file__).resolve().parents[2] / "tools"
 CFG = make_tiny_model.TINY
 # No crop, no jitter: clips are the frames themselves, so roles can be checked against frame indices.
 PLAIN = dataclasses.replace(SamplerConfig(), crop_scale=(1.0, 1.0), crop_ratio=(1.0, 1.0), jitter=0.0,
@@ -232,3 +237,35 @@ def test_a_still_clip_is_a_negative():
     loss, accuracy = snn_loss_on_clips(model, x, roles, tau=0.5)
     candidates = n_videos * per_video - 1
     assert loss.item() == pytest.approx(np.log(3 * np.exp(2.0) + candidates - 3) - np.log(2 * np.exp(2.0)), rel=1e-5)
+
+
+def run_training(out, data, *options):
+    return subprocess.run([sys.executable, "-m", "train.train", "--out", str(out), "--data", str(data),
+                           "--batch-videos", "2", "--threads", "1", "--save-every", "1", *map(str, options)],
+                          cwd=TOOLS, capture_output=True, text=True, timeout=600)
+
+
+def test_a_training_run_records_its_settings_and_resumes(tmp_path):
+    from test_adapt import write_square_video  # 32×32 PNG frames of a sliding square
+    data = tmp_path / "videos"
+    for i, colour in enumerate([(0, 255, 0), (255, 0, 0), (0, 255, 255)]):
+        write_square_video(data / f"v{i}", 40, colour, 5 * i)
+    (data / "manifest.json").write_text(json.dumps([{"id": f"v{i}"} for i in range(3)]))
+    out = tmp_path / "run"
+
+    result = run_training(out, data, "--steps", 2, "--crop-scale", 0.9)
+    assert result.returncode == 0, result.stderr
+    settings = json.loads((out / "config.json").read_text())
+    assert settings["sampler"]["crop_scale"] == [0.9, 1.0]
+    assert settings["data"][0]["videos"] == ["v0", "v1", "v2"]
+    log = (out / "loss.csv").read_text().splitlines()
+    assert [row.split(",")[0] for row in log] == ["step", "1", "2"]
+    first = checkpoint.load(out / "model.safetensors")
+
+    result = run_training(out, data, "--steps", 3, "--crop-scale", 0.9, "--resume")
+    assert result.returncode == 0, result.stderr
+    assert [row.split(",")[0] for row in (out / "loss.csv").read_text().splitlines()] == ["step", "1", "2", "3"]
+    resumed = checkpoint.load(out / "model.safetensors")
+    assert any(not torch.equal(a, b) for a, b in zip(first.state_dict().values(), resumed.state_dict().values()))
+
+    assert "--crop-scale 1.5: must be in (0, 1]" in run_training(out, data, "--crop-scale", 1.5).stderr

@@ -130,6 +130,9 @@ def main() -> None:
     parser.add_argument("--still-twins", action="store_true",
                         help="one of the two disjoint negatives becomes the still twin's clip at the anchor's "
                              "frames, for videos rendered with twins whose objects moved there")
+    parser.add_argument("--crop-scale", type=float, default=SamplerConfig.crop_scale[0], metavar="LO",
+                        help="smallest area fraction of a clip's random resized crop (default %(default)s; the "
+                             "largest is 1)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--threads", type=int, default=2)
     parser.add_argument("--precision", choices=("f32", "bf16", "auto"), default="f32",
@@ -155,8 +158,11 @@ def main() -> None:
     products_in = str(product_dtype or torch.float32)  # None: the inputs' own dtype, float32 here
     args.out.mkdir(parents=True, exist_ok=True)
     data = args.data or [(ROOT.parent / "shared/data/videos", 1.0)]
+    if not 0 < args.crop_scale <= 1:
+        parser.error(f"--crop-scale {args.crop_scale}: must be in (0, 1]")
     sampler_cfg = (SamplerConfig(disjoint_negatives=1, still_negatives=1) if args.still_twins
                    else SamplerConfig())
+    sampler_cfg = dataclasses.replace(sampler_cfg, crop_scale=(args.crop_scale, 1.0))
     cfg = TINY
     sources = [load_videos(folder, min_frames(cfg, sampler_cfg)) for folder, _ in data]
     weights = [weight for _, weight in data]
