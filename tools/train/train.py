@@ -152,14 +152,14 @@ def main() -> None:
         return
     if args.out is None:
         parser.error("--out is required (except with --export-untrained)")
+    if not 0 < args.crop_scale <= 1:
+        parser.error(f"--crop-scale {args.crop_scale}: must be in (0, 1]")
     torch.set_num_threads(args.threads)
     device = torch.device("cuda" if torch.cuda.is_available() else "cpu")
     product_dtype = precision.training_dtype(args.precision, device)
     products_in = str(product_dtype or torch.float32)  # None: the inputs' own dtype, float32 here
     args.out.mkdir(parents=True, exist_ok=True)
     data = args.data or [(ROOT.parent / "shared/data/videos", 1.0)]
-    if not 0 < args.crop_scale <= 1:
-        parser.error(f"--crop-scale {args.crop_scale}: must be in (0, 1]")
     sampler_cfg = (SamplerConfig(disjoint_negatives=1, still_negatives=1) if args.still_twins
                    else SamplerConfig())
     sampler_cfg = dataclasses.replace(sampler_cfg, crop_scale=(args.crop_scale, 1.0))
