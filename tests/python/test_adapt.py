@@ -24,12 +24,18 @@ def write_square_video(folder: pathlib.Path, frames: int, colour, start: int) ->
         cv2.imwrite(str(folder / f"{f:04d}.png"), image)
 
 
+def write_video_folder(folder: pathlib.Path, frames: int, colours, spacing: int) -> None:
+    """One square video per colour (v0, v1, …, each starting `spacing` pixels further on) and their
+    manifest.json: a folder of videos for --data."""
+    for i, colour in enumerate(colours):
+        write_square_video(folder / f"v{i}", frames, colour, spacing * i)
+    (folder / "manifest.json").write_text(json.dumps([{"id": f"v{i}"} for i in range(len(colours))]))
+
+
 def test_adapt_changes_only_the_temporal_parts(tmp_path):
     write_square_video(tmp_path / "reference", 40, (0, 0, 255), 0)
     others = tmp_path / "others"
-    for i, colour in enumerate([(0, 255, 0), (255, 0, 0), (0, 255, 255)]):
-        write_square_video(others / f"v{i}", 30, colour, 5 * i)
-    (others / "manifest.json").write_text(json.dumps([{"id": f"v{i}"} for i in range(3)]))
+    write_video_folder(others, 30, [(0, 255, 0), (255, 0, 0), (0, 255, 255)], 5)
     out = tmp_path / "adapted.safetensors"
     result = subprocess.run(
         [sys.executable, "-m", "train.adapt", "--reference", str(tmp_path / "reference"), "--model",

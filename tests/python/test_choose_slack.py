@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from rarm_ref import checkpoint, safetensors_io
-from test_adapt import write_square_video
+from test_adapt import write_video_folder
 
 TOOLS = pathlib.Path(__file__).resolve().parents[2] / "tools"
 TINY_MODEL = pathlib.Path(__file__).resolve().parents[1] / "data/tiny_model.safetensors"
@@ -22,9 +22,7 @@ pytestmark = pytest.mark.skipif(not RARM.exists(), reason=f"{RARM} is not built"
 
 def test_choose_slack_writes_a_spread_slack(tmp_path):
     clips = tmp_path / "heldout"
-    for i, colour in enumerate([(0, 0, 255), (0, 255, 0), (255, 0, 0)]):
-        write_square_video(clips / f"c{i}", 20, colour, 3 * i)
-    (clips / "manifest.json").write_text(json.dumps([{"id": f"c{i}"} for i in range(3)]))
+    write_video_folder(clips, 20, [(0, 0, 255), (0, 255, 0), (255, 0, 0)], 3)
     model = tmp_path / "model.safetensors"
     shutil.copy(TINY_MODEL, model)
     result = subprocess.run([sys.executable, "-m", "train.choose_slack", "--model", str(model), "--data",
@@ -46,8 +44,7 @@ def test_choose_slack_writes_a_spread_slack(tmp_path):
 
 def test_choose_slack_needs_two_clips(tmp_path):
     clips = tmp_path / "heldout"
-    write_square_video(clips / "c0", 20, (0, 0, 255), 0)
-    (clips / "manifest.json").write_text(json.dumps([{"id": "c0"}]))
+    write_video_folder(clips, 20, [(0, 0, 255)], 0)
     result = subprocess.run([sys.executable, "-m", "train.choose_slack", "--model", str(TINY_MODEL), "--data",
                              str(clips), "--rarm", str(RARM)], cwd=TOOLS, capture_output=True, text=True, timeout=300)
     assert result.returncode != 0 and "at least 2 videos" in result.stderr

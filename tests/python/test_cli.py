@@ -420,14 +420,12 @@ def parameter_count(model):
 
 def test_adapt_writes_a_checkpoint_the_runtime_loads(tmp_path):
     pytest.importorskip("torch")
-    from test_adapt import write_square_video  # 32×32 PNG frames of a sliding square
+    from test_adapt import write_square_video, write_video_folder  # 32×32 PNG frames of a sliding square
 
     write_square_video(tmp_path / "reference", 40, (0, 0, 255), 0)
     others = tmp_path / "other videos"  # a space in the path: no shell in between
     colours = [(0, 255, 0), (255, 0, 0), (0, 255, 255), (255, 255, 0), (255, 0, 255), (200, 200, 200)]
-    for i, colour in enumerate(colours):  # train.adapt rehearses on 6 other videos per step
-        write_square_video(others / f"v{i}", 30, colour, 5 * i)
-    (others / "manifest.json").write_text(json.dumps([{"id": f"v{i}"} for i in range(len(colours))]))
+    write_video_folder(others, 30, colours, 5)  # train.adapt rehearses on 6 other videos per step
     out = tmp_path / "adapted.safetensors"
 
     result = run("adapt", "--reference", tmp_path / "reference", "--model", MODEL, "--out", out, "--steps", 2,

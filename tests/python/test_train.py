@@ -246,11 +246,9 @@ def run_training(out, data, *options):
 
 
 def test_a_training_run_records_its_settings_and_resumes(tmp_path):
-    from test_adapt import write_square_video  # 32×32 PNG frames of a sliding square
+    from test_adapt import write_video_folder  # 32×32 PNG frames of a sliding square
     data = tmp_path / "videos"
-    for i, colour in enumerate([(0, 255, 0), (255, 0, 0), (0, 255, 255)]):
-        write_square_video(data / f"v{i}", 40, colour, 5 * i)
-    (data / "manifest.json").write_text(json.dumps([{"id": f"v{i}"} for i in range(3)]))
+    write_video_folder(data, 40, [(0, 255, 0), (255, 0, 0), (0, 255, 255)], 5)
     out = tmp_path / "run"
 
     result = run_training(out, data, "--steps", 2, "--crop-scale", 0.9)
