@@ -4,6 +4,7 @@ add_executable(rarm_cli
   args.cpp
   plots.cpp
   pipeline.cpp
+  comparator_spec.cpp
   step_output.cpp
   cmd_score.cpp
   cmd_calibrate.cpp

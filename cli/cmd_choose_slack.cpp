@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
 // rarm choose-slack: picks a comparator's gate slack, in units of the reference's score spread, on
-// held-out training-domain videos (eval/slack_choice.h has the rule), for the model or the pixel baseline.
+// held-out training-domain videos (eval/slack_choice.h has the rule), for the model, the pixel baseline or a
+// mixture of comparators.
 #include <cstdio>
 #include <fstream>
 
@@ -8,6 +9,7 @@
 
 #include "benchmark_manifest.h"
 #include "commands.h"
+#include "comparator_spec.h"
 #include "model_comparator.h"
 #include "pipeline.h"
 #include "pixel_comparator.h"
@@ -24,10 +26,13 @@ int run_choose_slack(const std::vector<std::string>& argv) {
                    "cropped and colour-changed copy of it at the right moment while rejecting the video\n"
                    "played backwards and another video. Prints the accept rates over κ = 0.25 … 6 and the\n"
                    "κ that maximises accepted copies minus the mean of the two false accept rates.",
-                   "--data DIR[,DIR...] [--model M | --pixels] [options]");
+                   "--data DIR[,DIR...] [--model M] [--pixels | --mixture A+B] [options]");
   parser.add_option("data", "DIRS", "comma-separated folders of videos, each with a manifest.json of {\"id\"}");
   parser.add_option("model", "PATH", "the checkpoint (default: the shipped model)");
   parser.add_flag("pixels", "choose for the pixel baseline (clips shaped like --model's) instead of the model");
+  parser.add_option("mixture", "A+B",
+                    "choose for the mixture of comparators A, B, ... (each pixels or a checkpoint; as rarm eval "
+                    "--baselines takes them) instead of the model");
   parser.add_option("stride", "S", "frames between a clip's frames (default: the model's)");
   parser.add_option("tolerance", "N", "reference clips a correct match may be off by (default 2)");
   parser.add_option("seed", "N", "seed of the changed copies (default 0)");
@@ -50,9 +55,17 @@ int run_choose_slack(const std::vector<std::string>& argv) {
   options.tolerance = args.get_int("tolerance", 2, 0);
   options.seed = static_cast<uint32_t>(args.get_int("seed", 0, 0));
 
+  if (args.has("pixels") && args.has("mixture")) throw UsageError("give --pixels or --mixture, not both");
+  if (args.has("mixture") && !is_mixture(args.get("mixture"))) {
+    throw UsageError("--mixture needs at least two comparators joined by '+', got '" + args.get("mixture") + "'");
+  }
   const auto model = load_model(args.get("model"), precision(args));
-  const eval::Comparator comparator =
-      args.has("pixels") ? eval::pixel_comparator(model->config()) : eval::model_comparator("model", model);
+  const std::string name = args.has("pixels")    ? "pixels"
+                           : args.has("mixture") ? args.get("mixture")
+                                                 : model->path();
+  const eval::Comparator comparator = args.has("pixels")    ? eval::pixel_comparator(model->config())
+                                      : args.has("mixture") ? comparator_from_spec(name, *model, precision(args))
+                                                            : eval::model_comparator("model", model);
   // Videos too short for one clip cannot be references; they are skipped, as the training sampler does.
   const int64_t span = static_cast<int64_t>(model->config().clip_length - 1) *
                        (options.scoring.reference.frame_stride > 0 ? options.scoring.reference.frame_stride
@@ -67,8 +80,8 @@ int run_choose_slack(const std::vector<std::string>& argv) {
   const eval::SlackChoice choice = eval::choose_slack(comparator, videos, options);
   bar.finish();
 
-  std::printf("%s, %zu held-out videos; accept rates per slack κ (units of score spread):\n",
-              args.has("pixels") ? "pixels" : model->path().c_str(), videos.size());
+  std::printf("%s, %zu held-out videos; accept rates per slack κ (units of score spread):\n", name.c_str(),
+              videos.size());
   std::printf("%6s %26s %9s %12s\n", "κ", "changed copy, right place", "reversed", "other video");
   for (size_t k = 0; k < choice.slacks.size(); ++k) {
     std::printf("%6.2f %26.3f %9.3f %12.3f%s\n", choice.slacks[k], choice.changed[k], choice.reversed[k],
@@ -76,7 +89,7 @@ int run_choose_slack(const std::vector<std::string>& argv) {
   }
   std::printf("chosen slack %g (spread units)\n", choice.chosen_slack());
   if (args.has("json")) {
-    const nlohmann::ordered_json report = {{"comparator", args.has("pixels") ? "pixels" : model->path()},
+    const nlohmann::ordered_json report = {{"comparator", name},
                                            {"videos", videos.size()},
                                            {"tolerance", options.tolerance},
                                            {"slacks", choice.slacks},

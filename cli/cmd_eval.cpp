@@ -11,10 +11,10 @@
 
 #include "benchmark_manifest.h"
 #include "commands.h"
+#include "comparator_spec.h"
 #include "evaluation.h"
 #include "model_comparator.h"
 #include "pipeline.h"
-#include "pixel_comparator.h"
 #include "plots.h"
 #include "progress_bar.h"
 #include "rarm/error.h"
@@ -42,30 +42,22 @@ std::vector<eval::Perturbation> parse_perturbations(const std::string& text) {
 
 std::string file_stem(const std::string& path) { return std::filesystem::path(path).stem().string(); }
 
-// The pixel baseline, with its own slack in spread units when one is given (else the scoring options').
-eval::Comparator pixel_baseline(const ModelConfig& like, std::optional<double> slack) {
-  eval::Comparator pixels = eval::pixel_comparator(like);
-  if (!slack) return pixels;
-  pixels.calibrate = [calibrate = pixels.calibrate, slack](
-                          const std::vector<const std::vector<Image>*>& references, eval::ScoringOptions options) {
-    options.reference.slack = *slack;
-    options.reference.slack_unit = SlackUnit::kSpread;
-    return calibrate(references, options);
-  };
-  return pixels;
-}
-
-// The model, then each of --baselines: "pixels" or a checkpoint, each named as the reports show it.
+// The model, then each of --baselines: "pixels", a checkpoint or a mixture, each named as the reports show it,
+// pixels and mixtures at their own slack where one is given.
 std::vector<eval::Comparator> comparators(const std::shared_ptr<const Model>& model, const std::string& list,
-                                          Precision precision, std::optional<double> pixel_slack) {
+                                          Precision precision, std::optional<double> pixel_slack,
+                                          std::optional<double> mixture_slack) {
   std::vector<eval::Comparator> out = {eval::model_comparator(file_stem(model->path()), model)};
   const std::vector<std::string> baselines = split_list(list);
-  if (baselines.empty()) throw UsageError("--baselines needs pixels, checkpoint paths or none");
+  if (baselines.empty()) throw UsageError("--baselines needs pixels, checkpoint paths, mixtures or none");
   if (baselines == std::vector<std::string>{"none"}) return out;
   for (const std::string& baseline : baselines) {
     if (baseline == "none") throw UsageError("--baselines none cannot be combined with other baselines");
-    out.push_back(baseline == "pixels" ? pixel_baseline(model->config(), pixel_slack)
-                                       : eval::model_comparator(file_stem(baseline), load_model(baseline, precision)));
+    eval::Comparator comparator = comparator_from_spec(baseline, *model, precision);
+    const std::optional<double> slack = baseline == "pixels" ? pixel_slack
+                                        : is_mixture(baseline) ? mixture_slack
+                                                               : std::nullopt;
+    out.push_back(slack ? with_spread_slack(std::move(comparator), *slack) : std::move(comparator));
   }
   std::set<std::string> names;
   for (const eval::Comparator& c : out) {
@@ -99,9 +91,13 @@ int run_eval(const std::vector<std::string>& argv) {
   parser.add_option("task", "NAME", "task name for --reference runs (default: task)");
   parser.add_option("baselines", "LIST",
                     "comparators to evaluate beside --model, comma-separated: pixels (downsampled-pixel clips "
-                    "through the same gate) or a checkpoint path; none for the model alone (default pixels)");
+                    "through the same gate), a checkpoint path, or A+B+... (the mean of those comparators' "
+                    "scores, each in units of its spread); none for the model alone (default pixels)");
   parser.add_option("pixel-slack", "K",
                     "the pixel baseline's own slack in units of its score spread (rarm choose-slack --pixels); "
+                    "default: the slack the model gets");
+  parser.add_option("mixture-slack", "K",
+                    "the mixtures' own slack in units of their score spread (rarm choose-slack --mixture); "
                     "default: the slack the model gets");
   parser.add_option("modes", "LIST", "reward modes to compare, comma-separated (default binary)");
   parser.add_option("perturb", "LIST",
@@ -147,8 +143,10 @@ int run_eval(const std::vector<std::string>& argv) {
   const auto model = load_model(args.get("model"), precision(args));
   const std::optional<double> pixel_slack = args.get_double("pixel-slack");
   if (pixel_slack && *pixel_slack < 0) throw UsageError("--pixel-slack must be >= 0");
+  const std::optional<double> mixture_slack = args.get_double("mixture-slack");
+  if (mixture_slack && *mixture_slack < 0) throw UsageError("--mixture-slack must be >= 0");
   const std::vector<eval::Comparator> compared =
-      comparators(model, args.get("baselines", "pixels"), precision(args), pixel_slack);
+      comparators(model, args.get("baselines", "pixels"), precision(args), pixel_slack, mixture_slack);
 
   ProgressBar bar("eval", "rollouts", !args.has("quiet"));
   options.progress = [&](int64_t done, int64_t total) { bar.update(done, total); };

@@ -31,6 +31,8 @@ class RolloutScorer {
   virtual size_t reference_count() const = 0;
   /// Reference r's gate calibration from its self-scores; one progress label per reference clip.
   virtual const GateCalibration& calibration(size_t r = 0) const = 0;
+  /// Reference r's row-major self-score matrix g(r_j, r_k) (row = query clip j), which calibrated it.
+  virtual const std::vector<float>& self_scores(size_t r) const = 0;
   /// Per reference, one Step per frame, as a binary-mode RewardSession with `keep_scores` gives them: a
   /// frame is scored where `is_scored_frame` says, and its Step holds the whole score row. Throws
   /// rarm::Error naming a bad frame.

@@ -23,6 +23,7 @@ class ModelScorer : public RolloutScorer {
 
   size_t reference_count() const override { return references_.size(); }
   const GateCalibration& calibration(size_t r) const override { return calibrations_.at(r); }
+  const std::vector<float>& self_scores(size_t r) const override { return references_.at(r)->self_scores(); }
 
   // Each frame goes through the encoder once, whatever the number of references, in batches as
   // RewardSession::push_all encodes them.

@@ -48,17 +48,17 @@ class PixelReference {
       clips_.push_back(clip_ending_at(features, last));
     }
     const int M = static_cast<int>(clips_.size());
-    std::vector<float> self_scores;
-    self_scores.reserve(static_cast<size_t>(M) * M);
+    self_scores_.reserve(static_cast<size_t>(M) * M);
     for (const PixelClip& query : clips_) {
       const std::vector<float> row = score_row(query);
-      self_scores.insert(self_scores.end(), row.begin(), row.end());
+      self_scores_.insert(self_scores_.end(), row.begin(), row.end());
     }
-    calibration_ = calibrate_gate(self_scores, M, ref.slack.value_or(like.gate_slack),
+    calibration_ = calibrate_gate(self_scores_, M, ref.slack.value_or(like.gate_slack),
                                   ref.slack_unit.value_or(like.gate_slack_unit));
   }
 
   const GateCalibration& calibration() const { return calibration_; }
+  const std::vector<float>& self_scores() const { return self_scores_; }
 
   std::vector<Step> score(const std::vector<PixelFeature>& features) const {
     ProgressGate gate(calibration_.progress_labels, calibration_.thresholds, RewardMode::kBinary);
@@ -96,6 +96,7 @@ class PixelReference {
   int64_t span_;
   int score_every_;
   std::vector<PixelClip> clips_;
+  std::vector<float> self_scores_;
   GateCalibration calibration_;
 };
 
@@ -108,6 +109,7 @@ class PixelScorer : public RolloutScorer {
 
   size_t reference_count() const override { return references_.size(); }
   const GateCalibration& calibration(size_t r) const override { return references_.at(r).calibration(); }
+  const std::vector<float>& self_scores(size_t r) const override { return references_.at(r).self_scores(); }
 
   std::vector<std::vector<Step>> score_each(const std::vector<Image>& frames) const override {
     const std::vector<PixelFeature> features = features_of(frames, "rollout");

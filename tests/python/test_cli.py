@@ -369,15 +369,35 @@ def test_eval_baselines_none_a_checkpoint_and_bad_lists(tmp_path, videos):
     assert "--window-step needs an integer >= 1" in run(*common, "--window-step", 0, expect=2).stderr
 
 
-def test_choose_slack_for_the_model_and_the_pixel_baseline(tmp_path):
+def test_eval_a_mixture_of_a_checkpoint_with_itself_decides_as_the_checkpoint(tmp_path, videos):
+    copy = tmp_path / "copy.safetensors"
+    copy.write_bytes(MODEL.read_bytes())
+    common = ["eval", "--reference", videos["reference"], "--successes", videos["rollout"], "--failures",
+              videos["reference"], "--model", MODEL, "--quiet", "--no-audit", "--window-step", 1,
+              "--modes", "binary,ungated", "--json", tmp_path / "r.json"]
+    # Mixed with itself, the model's scores are divided by their spread: a slack in spread units keeps every
+    # decision of the gate.
+    run(*common, "--baselines", f"{MODEL}+{copy}", "--slack", 0.5, "--slack-unit", "spread")
+    model, mixture = json.loads((tmp_path / "r.json").read_text())["tasks"][:2]  # the task; then the means
+    assert mixture["comparator"] == "tiny_model+copy"
+    assert mixture["modes"] == model["modes"]
+    # --mixture-slack gives the mixture that slack whatever the model gets
+    run(*common, "--baselines", f"{MODEL}+{copy}", "--mixture-slack", 0.5)
+    assert json.loads((tmp_path / "r.json").read_text())["tasks"][1]["modes"] == mixture["modes"]
+    assert "has an empty part" in run(*common, "--baselines", "pixels+", expect=2).stderr
+    assert "--mixture-slack must be >= 0" in run(*common, "--mixture-slack", -1, expect=2).stderr
+
+
+def test_choose_slack_for_the_model_the_pixel_baseline_and_a_mixture(tmp_path):
     for i in range(3):
         write_video(tmp_path / f"v{i}.mp4", 14, seed=10 + i)
     (tmp_path / "manifest.json").write_text(json.dumps([{"id": f"v{i}.mp4"} for i in range(3)]))
-    for extra in ([], ["--pixels"]):
+    mixture = f"{MODEL}+pixels"
+    for extra, name in (([], str(MODEL)), (["--pixels"], "pixels"), (["--mixture", mixture], mixture)):
         result = run("choose-slack", "--data", tmp_path, "--model", MODEL, "--threads", 1, "--quiet",
                      "--json", tmp_path / "slack.json", *extra)
         report = json.loads((tmp_path / "slack.json").read_text())
-        assert report["comparator"] == ("pixels" if extra else str(MODEL)) and report["videos"] == 3
+        assert report["comparator"] == name and report["videos"] == 3
         assert report["slacks"] == [0.25 * k for k in range(1, 25)]
         assert report["chosen_slack"] in report["slacks"]
         for rates in (report["changed"], report["reversed"], report["other"]):
@@ -388,6 +408,9 @@ def test_choose_slack_for_the_model_and_the_pixel_baseline(tmp_path):
     (tmp_path / "one" / "manifest.json").write_text(json.dumps([{"id": "v0.mp4"}]))
     assert "at least 2 videos" in run("choose-slack", "--data", tmp_path / "one", "--model", MODEL, "--quiet",
                                       expect=1).stderr
+    assert "not both" in run("choose-slack", "--data", tmp_path, "--pixels", "--mixture", mixture, expect=2).stderr
+    assert "at least two comparators" in run("choose-slack", "--data", tmp_path, "--mixture", "pixels",
+                                             expect=2).stderr
 
 
 def test_eval_pixel_slack_applies_to_the_pixel_baseline_only(tmp_path, videos):

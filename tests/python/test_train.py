@@ -15,6 +15,7 @@ import torch
 import make_tiny_model
 from rarm_ref import checkpoint
 from rarm_ref.model import RarmModel
+from train import negatives_check
 from train.loss import snn_loss, snn_loss_on_clips
 from train.sampler import (ANCHOR, DISJOINT, POSITIVE, REVERSED, STILL, ClipSampler, SamplerConfig, clip_roles,
                            min_frames)
@@ -201,6 +202,45 @@ def test_videos_without_twins_fill_the_still_slot_with_a_disjoint_clip():
         still = frame_numbers(clips[roles.index(STILL)])
         assert video_tag(clips[roles.index(STILL)]) == 2
         assert still[-1] < anchor[0] or still[0] > anchor[-1]
+
+
+def test_negatives_check_counts_each_kind_where_the_video_has_it(monkeypatch):
+    # Scores in clip_roles order: the still slot outscores the positives, the disjoint clip does not, the
+    # reversed clip does.
+    roles = clip_roles(negatives_check.sampler_config(True))
+    by_role = {ANCHOR: 5.0, POSITIVE: 1.0, DISJOINT: 0.0, STILL: 3.0, REVERSED: 2.0}
+    monkeypatch.setattr(negatives_check, "anchor_scores",
+                        lambda model, clips: torch.tensor([by_role[r] for r in roles]))
+    model = RarmModel(CFG)
+    twinned = negatives_check.negative_wins(model, [twinned_video(30, 1, 0)], augment=True, anchors_per_video=3)
+    assert twinned == {"disjoint": {"anchors": 3, "beats_every_positive": 0.0},
+                       "reversed": {"anchors": 3, "beats_every_positive": 1.0},
+                       "still twin": {"anchors": 3, "beats_every_positive": 1.0}}
+    # Without a twin the still slot holds a disjoint clip: it counts as one, and no twin is measured.
+    plain = negatives_check.negative_wins(model, [numbered_video(30, 2)], augment=False, anchors_per_video=2)
+    assert plain == {"disjoint": {"anchors": 2, "beats_every_positive": 1.0},
+                     "reversed": {"anchors": 2, "beats_every_positive": 1.0},
+                     "still twin": {"anchors": 0, "beats_every_positive": None}}
+
+
+def test_negatives_check_reports_every_kind_with_and_without_augmentation(tmp_path):
+    from test_adapt import TINY_MODEL, write_video_folder
+
+    write_video_folder(tmp_path / "data", 40, [(0, 255, 0), (255, 0, 0), (0, 255, 255)], 5)
+    command = [sys.executable, "-m", "train.negatives_check", "--model", str(TINY_MODEL), "--data",
+               str(tmp_path / "data"), "--threads", "1"]
+    result = subprocess.run([*command, "--videos", "2", "--json", str(tmp_path / "r.json")], cwd=TOOLS,
+                            capture_output=True, text=True, timeout=120)
+    assert result.returncode == 0, result.stderr
+    report = json.loads((tmp_path / "r.json").read_text())
+    assert report["videos"] == 2
+    for setting in ("augmented", "plain"):
+        assert report[setting]["disjoint"]["anchors"] == report[setting]["reversed"]["anchors"] == 4
+        assert 0.0 <= report[setting]["disjoint"]["beats_every_positive"] <= 1.0
+        assert report[setting]["still twin"] == {"anchors": 0, "beats_every_positive": None}  # no twins here
+    assert "reversed    augmented" in result.stdout
+    refused = subprocess.run([*command, "--videos", "0"], cwd=TOOLS, capture_output=True, text=True, timeout=60)
+    assert refused.returncode == 2 and "--videos needs at least 1" in refused.stderr
 
 
 def write_frames(folder, frames):

@@ -83,9 +83,10 @@ class ClipSampler:
             candidate = source[int(self.rng.integers(len(source)))]
             if all(candidate is not c for c in chosen):
                 chosen.append(candidate)
-        return np.stack([clip for video in chosen for clip in self._video_clips(video)])
+        return np.stack([clip for video in chosen for clip in self.video_clips(video)[0]])
 
-    def _video_clips(self, video: dict) -> list[np.ndarray]:
+    def video_clips(self, video: dict) -> tuple[list[np.ndarray], list[bool]]:
+        """One video's augmented clips in clip_roles order, and per clip whether it is the still twin's."""
         frames, twin_frames = video["frames"], video.get("twin")
         # The comparator is directional and at deployment the rollout that moved nothing is the query: the
         # twin is the anchor's video half of the time.
@@ -93,7 +94,7 @@ class ClipSampler:
             frames, twin_frames = twin_frames, frames
         indices, flip, from_twin = self.clip_plan(frames.shape[0], video.get("object_offset"))
         return [self.augment((twin_frames if twin else frames)[idx], flip)
-                for idx, twin in zip(indices, from_twin)]
+                for idx, twin in zip(indices, from_twin)], from_twin
 
     def clip_plan(self, n: int, object_offset: np.ndarray | None = None
                   ) -> tuple[list[np.ndarray], bool, list[bool]]:
