@@ -174,8 +174,9 @@ def test_still_twin_clips_are_the_anchors_frames_once_objects_differ(bias):
     seen_twin = seen_disjoint = 0
     anchor_videos = set()
     for _ in range(40):
-        clips = sampler.batch(1)
+        clips, twins = sampler.batch_and_twins(1)
         anchor = frame_numbers(clips[roles.index(ANCHOR)])
+        assert twins.tolist() == [role == STILL and anchor[-1] >= moves_at for role in roles]
         still = clips[roles.index(STILL)]
         tag = video_tag(clips[0])  # the clip's video (1 or 3) or its twin (2 or 4)
         anchor_videos.add(tag)
@@ -229,18 +230,18 @@ def test_negatives_check_reports_every_kind_with_and_without_augmentation(tmp_pa
     write_video_folder(tmp_path / "data", 40, [(0, 255, 0), (255, 0, 0), (0, 255, 255)], 5)
     command = [sys.executable, "-m", "train.negatives_check", "--model", str(TINY_MODEL), "--data",
                str(tmp_path / "data"), "--threads", "1"]
-    result = subprocess.run([*command, "--videos", "2", "--json", str(tmp_path / "r.json")], cwd=TOOLS,
-                            capture_output=True, text=True, timeout=120)
+    result = subprocess.run([*command, "--videos", "2", "--anchors", "3", "--json", str(tmp_path / "r.json")],
+                            cwd=TOOLS, capture_output=True, text=True, timeout=120)
     assert result.returncode == 0, result.stderr
     report = json.loads((tmp_path / "r.json").read_text())
-    assert report["videos"] == 2
+    assert report["videos"] == 2 and report["anchors_per_video"] == 3
     for setting in ("augmented", "plain"):
-        assert report[setting]["disjoint"]["anchors"] == report[setting]["reversed"]["anchors"] == 4
+        assert report[setting]["disjoint"]["anchors"] == report[setting]["reversed"]["anchors"] == 6
         assert 0.0 <= report[setting]["disjoint"]["beats_every_positive"] <= 1.0
         assert report[setting]["still twin"] == {"anchors": 0, "beats_every_positive": None}  # no twins here
     assert "reversed    augmented" in result.stdout
     refused = subprocess.run([*command, "--videos", "0"], cwd=TOOLS, capture_output=True, text=True, timeout=60)
-    assert refused.returncode == 2 and "--videos needs at least 1" in refused.stderr
+    assert refused.returncode == 2 and "--videos and --anchors need at least 1" in refused.stderr
 
 
 def write_frames(folder, frames):
@@ -277,6 +278,13 @@ def test_a_still_clip_is_a_negative():
     loss, accuracy = snn_loss_on_clips(model, x, roles, tau=0.5)
     candidates = n_videos * per_video - 1
     assert loss.item() == pytest.approx(np.log(3 * np.exp(2.0) + candidates - 3) - np.log(2 * np.exp(2.0)), rel=1e-5)
+    # A twin of weight 3 enters the denominator three times; a clip of the still slot that is no twin, once.
+    twins = torch.tensor(roles * n_videos) == STILL
+    weighted, _ = snn_loss_on_clips(model, x, roles, tau=0.5, twins=twins, twin_weight=3.0)
+    assert weighted.item() == pytest.approx(np.log(5 * np.exp(2.0) + candidates - 3) - np.log(2 * np.exp(2.0)),
+                                            rel=1e-5)
+    unmarked, _ = snn_loss_on_clips(model, x, roles, tau=0.5, twins=torch.zeros_like(twins), twin_weight=3.0)
+    assert unmarked.item() == pytest.approx(loss.item(), rel=1e-6)
 
 
 def run_training(out, data, *options):
@@ -307,3 +315,15 @@ def test_a_training_run_records_its_settings_and_resumes(tmp_path):
     assert any(not torch.equal(a, b) for a, b in zip(first.state_dict().values(), resumed.state_dict().values()))
 
     assert "--crop-scale 1.5: must be in (0, 1]" in run_training(out, data, "--crop-scale", 1.5).stderr
+
+    # Fine-tuning starts from the checkpoint: one warm-up step (learning rate 1e-5) barely moves it.
+    tuned = tmp_path / "tuned"
+    result = run_training(tuned, data, "--steps", 1, "--init", out / "model.safetensors")
+    assert result.returncode == 0, result.stderr
+    assert not (tuned / "untrained.safetensors").exists()
+    after = checkpoint.load(tuned / "model.safetensors")
+    assert all(torch.allclose(a, b, atol=1e-3) for a, b in zip(resumed.state_dict().values(),
+                                                                after.state_dict().values()))
+    from test_adapt import TINY_MODEL  # another architecture
+    assert "its architecture is not" in run_training(tmp_path / "x", data, "--init", TINY_MODEL).stderr
+    assert "needs --still-twins" in run_training(tmp_path / "x", data, "--twin-weight", 2).stderr

@@ -79,21 +79,23 @@ def main() -> None:
     parser.add_argument("--data", type=pathlib.Path, required=True, help="a folder of videos with a manifest.json")
     parser.add_argument("--videos", type=int, default=100,
                         help="the manifest's first N videos, those long enough for the sampler (default 100)")
+    parser.add_argument("--anchors", type=int, default=2, help="anchors drawn per video (default 2)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--threads", type=int, default=2)
     parser.add_argument("--json", type=pathlib.Path)
     args = parser.parse_args()
-    if args.videos < 1:
-        parser.error("--videos needs at least 1")
+    if args.videos < 1 or args.anchors < 1:
+        parser.error("--videos and --anchors need at least 1")
     torch.set_num_threads(args.threads)
     model = checkpoint.load(args.model).eval()
     ids = set(video_ids(args.data)[:args.videos])
     videos = load_videos(args.data, min_frames(model.cfg, sampler_config(True)), ids=ids)
     if not videos:
         sys.exit(f"{args.data}: no video long enough for the sampler")
-    report = {"model": str(args.model), "data": str(args.data), "videos": len(videos)}
+    report = {"model": str(args.model), "data": str(args.data), "videos": len(videos),
+              "anchors_per_video": args.anchors}
     for augment in (True, False):
-        report["augmented" if augment else "plain"] = negative_wins(model, videos, augment, seed=args.seed)
+        report["augmented" if augment else "plain"] = negative_wins(model, videos, augment, args.anchors, args.seed)
     print(f"{args.model}, {len(videos)} videos of {args.data}: anchors where a negative beats every positive")
     for kind in KINDS:
         cells = []

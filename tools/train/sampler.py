@@ -73,6 +73,10 @@ class ClipSampler:
 
     def batch(self, n_videos: int) -> np.ndarray:
         """float32 [n_videos · clips_per_video, T, 3, S, S]; clips ordered by video, then by clip_roles."""
+        return self.batch_and_twins(n_videos)[0]
+
+    def batch_and_twins(self, n_videos: int) -> tuple[np.ndarray, np.ndarray]:
+        """A batch and, per clip, whether it is a still twin's clip (bool [n_videos · clips_per_video])."""
         if n_videos > sum(len(s) for s in self.sources):
             raise ValueError(f"a batch of {n_videos} videos needs at least that many videos in the sources")
         counts = self.rng.multinomial(n_videos, self.weights)
@@ -83,7 +87,9 @@ class ClipSampler:
             candidate = source[int(self.rng.integers(len(source)))]
             if all(candidate is not c for c in chosen):
                 chosen.append(candidate)
-        return np.stack([clip for video in chosen for clip in self.video_clips(video)[0]])
+        planned = [self.video_clips(video) for video in chosen]
+        return (np.stack([clip for clips, _ in planned for clip in clips]),
+                np.asarray([twin for _, twins in planned for twin in twins]))
 
     def video_clips(self, video: dict) -> tuple[list[np.ndarray], list[bool]]:
         """One video's augmented clips in clip_roles order, and per clip whether it is the still twin's."""

@@ -54,7 +54,8 @@ class BatchStream(torch.utils.data.IterableDataset):
         worker = torch.utils.data.get_worker_info()
         sampler = ClipSampler(sources, cfg, sampler_cfg, seed + (worker.id if worker else 0), weights)
         while True:
-            yield torch.from_numpy(sampler.batch(batch_videos))
+            clips, twins = sampler.batch_and_twins(batch_videos)
+            yield torch.from_numpy(clips), torch.from_numpy(twins)
 
 
 def initial_model(cfg: ModelConfig, seed: int) -> RarmModel:
@@ -130,6 +131,10 @@ def main() -> None:
     parser.add_argument("--still-twins", action="store_true",
                         help="one of the two disjoint negatives becomes the still twin's clip at the anchor's "
                              "frames, for videos rendered with twins whose objects moved there")
+    parser.add_argument("--twin-weight", type=float, default=1.0, metavar="W",
+                        help="with --still-twins: each twin's clip counts as W negatives in the loss (default 1)")
+    parser.add_argument("--init", type=pathlib.Path, metavar="CKPT",
+                        help="start from this checkpoint's weights (fine-tuning) instead of --seed's initial ones")
     parser.add_argument("--crop-scale", type=float, default=SamplerConfig.crop_scale[0], metavar="LO",
                         help="smallest area fraction of a clip's random resized crop (default %(default)s; the "
                              "largest is 1)")
@@ -154,6 +159,12 @@ def main() -> None:
         parser.error("--out is required (except with --export-untrained)")
     if not 0 < args.crop_scale <= 1:
         parser.error(f"--crop-scale {args.crop_scale}: must be in (0, 1]")
+    if args.twin_weight <= 0 or (args.twin_weight != 1 and not args.still_twins):
+        parser.error(f"--twin-weight {args.twin_weight}: must be > 0, and needs --still-twins")
+    init = checkpoint.load(args.init) if args.init else None
+    # The gate's default slack may differ (train.choose_slack --write sets it); the architecture may not.
+    if init and dataclasses.replace(init.cfg, gate_slack=TINY.gate_slack, gate_slack_unit=TINY.gate_slack_unit) != TINY:
+        parser.error(f"--init {args.init}: its architecture is not the one this script trains")
     torch.set_num_threads(args.threads)
     device = torch.device("cuda" if torch.cuda.is_available() else "cpu")
     product_dtype = precision.training_dtype(args.precision, device)
@@ -168,7 +179,7 @@ def main() -> None:
     weights = [weight for _, weight in data]
     roles = clip_roles(sampler_cfg)
 
-    model = initial_model(cfg, args.seed)
+    model = init or initial_model(cfg, args.seed)
     model.to(device)
     optimiser = torch.optim.AdamW(model.parameters(), lr=args.lr, weight_decay=args.weight_decay)
     ckpt_path, log_path = args.out / "checkpoint.pt", args.out / "loss.csv"
@@ -182,7 +193,8 @@ def main() -> None:
     else:
         if log_path.exists():
             log_path.unlink()
-        checkpoint.export(model, args.out / "untrained.safetensors")
+        if not args.init:
+            checkpoint.export(model, args.out / "untrained.safetensors")
     (args.out / "config.json").write_text(json.dumps({
         "model": dataclasses.asdict(cfg), "sampler": dataclasses.asdict(sampler_cfg),
         "args": {k: str(v) for k, v in vars(args).items()},
@@ -207,7 +219,7 @@ def main() -> None:
     start = time.time() - state["elapsed"]
     bar = tqdm(total=args.steps or None, initial=state["step"], unit="step")
     model.train()
-    for clips in stream:
+    for clips, twins in stream:
         elapsed = time.time() - start
         if args.steps:
             total = args.steps
@@ -224,7 +236,8 @@ def main() -> None:
         for group in optimiser.param_groups:
             group["lr"] = lr
         with precision.products(product_dtype):
-            loss, accuracy = snn_loss(model, clips.to(device), roles, region_anchors=args.region_anchors)
+            loss, accuracy = snn_loss(model, clips.to(device), roles, region_anchors=args.region_anchors,
+                                      twins=twins, twin_weight=args.twin_weight)
         optimiser.zero_grad(set_to_none=True)
         loss.backward()
         torch.nn.utils.clip_grad_norm_(model.parameters(), 1.0)
