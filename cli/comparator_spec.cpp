@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "comparator_spec.h"
 
+#include <algorithm>
 #include <filesystem>
 #include <vector>
 

@@ -58,7 +58,14 @@ class MixtureScorer : public RolloutScorer {
           continue;
         }
         step.scores.assign(calibrations_[r].progress_labels.size(), 0.0f);
-        for (size_t k = 0; k < members_.size(); ++k) add_scaled(scored[k][r][t].scores, units_[r][k], step.scores);
+        for (size_t k = 0; k < members_.size(); ++k) {
+          const Step& member_step = scored[k][r].at(t);
+          if (!member_step.scored || member_step.scores.size() != step.scores.size()) {
+            throw Error(ErrorCode::kArgument, "mixture members score frame " + std::to_string(t) +
+                                                  " differently (do their clip lengths or strides differ?)");
+          }
+          add_scaled(member_step.scores, units_[r][k], step.scores);
+        }
         gate.score(step.scores.data(), step);
       }
     }

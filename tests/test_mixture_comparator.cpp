@@ -111,6 +111,19 @@ TEST(MixtureComparator, RefusesFewerThanTwoMembersAndMembersWithOtherClips) {
   }
 }
 
+TEST(MixtureComparator, RefusesMembersThatScoreOtherFrames) {
+  const Comparator mix = mixture_comparator(
+      "a+b", {fixed("a", kSelfA, 3, {{}, {1, 0, 0}}), fixed("b", kSelfA, 3, {{}, {}})}, ModelConfig{});
+  const std::vector<Image> frames(2);
+  const auto scorer = mix.calibrate({&frames}, {});
+  try {
+    scorer->score(frames);
+    FAIL() << "a frame only one member scores was mixed";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("frame 1"), std::string::npos) << e.what();
+  }
+}
+
 // Mixing a comparator with itself divides its scores by their spread: with the slack in spread units, every
 // decision of the gate stays the same.
 TEST(MixtureComparator, APixelBaselineMixedWithItselfDecidesAsItDoes) {
