@@ -12,7 +12,6 @@
 #include "comparator_spec.h"
 #include "model_comparator.h"
 #include "pipeline.h"
-#include "pixel_comparator.h"
 #include "progress_bar.h"
 #include "rarm/error.h"
 #include "slack_choice.h"
@@ -63,9 +62,9 @@ int run_choose_slack(const std::vector<std::string>& argv) {
   const std::string name = args.has("pixels")    ? "pixels"
                            : args.has("mixture") ? args.get("mixture")
                                                  : model->path();
-  const eval::Comparator comparator = args.has("pixels")    ? eval::pixel_comparator(model->config())
-                                      : args.has("mixture") ? comparator_from_spec(name, *model, precision(args))
-                                                            : eval::model_comparator("model", model);
+  const eval::Comparator comparator = args.has("pixels") || args.has("mixture")
+                                          ? comparator_from_spec(name, *model, precision(args))
+                                          : eval::model_comparator("model", model);
   // Videos too short for one clip cannot be references; they are skipped, as the training sampler does.
   const int64_t span = static_cast<int64_t>(model->config().clip_length - 1) *
                        (options.scoring.reference.frame_stride > 0 ? options.scoring.reference.frame_stride

@@ -53,20 +53,21 @@ class MixtureScorer : public RolloutScorer {
       for (size_t t = 0; t < steps.size(); ++t) {
         Step& step = steps[t];
         step.frame_index = static_cast<int64_t>(t);
-        if (!scored.front()[r][t].scored) {
-          gate.skip(step);
-          continue;
-        }
-        step.scores.assign(calibrations_[r].progress_labels.size(), 0.0f);
+        const bool due = scored.front()[r][t].scored;
+        step.scores.assign(due ? calibrations_[r].progress_labels.size() : 0, 0.0f);
         for (size_t k = 0; k < members_.size(); ++k) {
-          const Step& member_step = scored[k][r].at(t);
-          if (!member_step.scored || member_step.scores.size() != step.scores.size()) {
+          const Step& member_step = scored[k][r][t];
+          if (member_step.scored != due || member_step.scores.size() != step.scores.size()) {
             throw Error(ErrorCode::kArgument, "mixture members score frame " + std::to_string(t) +
                                                   " differently (do their clip lengths or strides differ?)");
           }
           add_scaled(member_step.scores, units_[r][k], step.scores);
         }
-        gate.score(step.scores.data(), step);
+        if (due) {
+          gate.score(step.scores.data(), step);
+        } else {
+          gate.skip(step);
+        }
       }
     }
     return out;

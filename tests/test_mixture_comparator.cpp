@@ -3,6 +3,7 @@
 // pixel baseline mixed with itself.
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -112,15 +113,18 @@ TEST(MixtureComparator, RefusesFewerThanTwoMembersAndMembersWithOtherClips) {
 }
 
 TEST(MixtureComparator, RefusesMembersThatScoreOtherFrames) {
-  const Comparator mix = mixture_comparator(
-      "a+b", {fixed("a", kSelfA, 3, {{}, {1, 0, 0}}), fixed("b", kSelfA, 3, {{}, {}})}, ModelConfig{});
+  const std::vector<std::vector<float>> scored = {{}, {1, 0, 0}}, unscored = {{}, {}};
   const std::vector<Image> frames(2);
-  const auto scorer = mix.calibrate({&frames}, {});
-  try {
-    scorer->score(frames);
-    FAIL() << "a frame only one member scores was mixed";
-  } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("frame 1"), std::string::npos) << e.what();
+  for (const auto& [first, second] : {std::pair{scored, unscored}, std::pair{unscored, scored}}) {
+    const Comparator mix =
+        mixture_comparator("a+b", {fixed("a", kSelfA, 3, first), fixed("b", kSelfA, 3, second)}, ModelConfig{});
+    const auto scorer = mix.calibrate({&frames}, {});
+    try {
+      scorer->score(frames);
+      FAIL() << "a frame only one member scores was mixed";
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find("frame 1"), std::string::npos) << e.what();
+    }
   }
 }
 

@@ -163,7 +163,8 @@ def main() -> None:
         parser.error(f"--twin-weight {args.twin_weight}: must be > 0, and needs --still-twins")
     init = checkpoint.load(args.init) if args.init else None
     # The gate's default slack may differ (train.choose_slack --write sets it); the architecture may not.
-    if init and dataclasses.replace(init.cfg, gate_slack=TINY.gate_slack, gate_slack_unit=TINY.gate_slack_unit) != TINY:
+    if init is not None and dataclasses.replace(init.cfg, gate_slack=TINY.gate_slack,
+                                                gate_slack_unit=TINY.gate_slack_unit) != TINY:
         parser.error(f"--init {args.init}: its architecture is not the one this script trains")
     torch.set_num_threads(args.threads)
     device = torch.device("cuda" if torch.cuda.is_available() else "cpu")
@@ -179,7 +180,7 @@ def main() -> None:
     weights = [weight for _, weight in data]
     roles = clip_roles(sampler_cfg)
 
-    model = init or initial_model(cfg, args.seed)
+    model = init if init is not None else initial_model(cfg, args.seed)
     model.to(device)
     optimiser = torch.optim.AdamW(model.parameters(), lr=args.lr, weight_decay=args.weight_decay)
     ckpt_path, log_path = args.out / "checkpoint.pt", args.out / "loss.csv"
