@@ -327,3 +327,22 @@ def test_a_training_run_records_its_settings_and_resumes(tmp_path):
     from test_adapt import TINY_MODEL  # another architecture
     assert "its architecture is not" in run_training(tmp_path / "x", data, "--init", TINY_MODEL).stderr
     assert "needs --still-twins" in run_training(tmp_path / "x", data, "--twin-weight", 2).stderr
+
+
+def test_arch_changes_one_size_of_the_trained_architecture(tmp_path):
+    def untrained(path, *arch):
+        options = [option for field in arch for option in ("--arch", field)]
+        return subprocess.run([sys.executable, "-m", "train.train", "--export-untrained", str(path), *options],
+                              cwd=TOOLS, capture_output=True, text=True, timeout=300)
+
+    small, tiny = tmp_path / "p8.safetensors", tmp_path / "tiny.safetensors"
+    assert untrained(small, "patch_size=8", "encoder_layers=2").returncode == 0
+    assert untrained(tiny).returncode == 0
+    cfg, default = checkpoint.load(small).cfg, checkpoint.load(tiny).cfg
+    assert (cfg.patch_size, cfg.encoder_layers) == (8, 2)
+    assert dataclasses.replace(cfg, patch_size=default.patch_size, encoder_layers=default.encoder_layers) == default
+    assert "expected FIELD=INTEGER" in untrained(tmp_path / "x", "patches=8").stderr
+    assert "is not an integer" in untrained(tmp_path / "x", "patch_size=eight").stderr
+    assert "multiple of patch_size" in untrained(tmp_path / "x", "patch_size=7").stderr
+    # Fine-tuning keeps the architecture of the checkpoint it starts from, so --arch must say it again.
+    assert "its architecture is not" in run_training(tmp_path / "run", tmp_path, "--init", small).stderr

@@ -104,6 +104,19 @@ def plot_loss(log_path: pathlib.Path, png_path: pathlib.Path) -> None:
     plt.close(fig)
 
 
+def parse_arch(text: str) -> tuple[str, int]:
+    """FIELD=VALUE for an integer size of ModelConfig."""
+    field, sep, value = text.partition("=")
+    sizes = {f.name for f in dataclasses.fields(ModelConfig) if f.type in (int, "int")}
+    if not sep or field not in sizes:
+        raise argparse.ArgumentTypeError(f"--arch {text!r}: expected FIELD=INTEGER with FIELD one of "
+                                         f"{', '.join(sorted(sizes))}")
+    try:
+        return field, int(value)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--arch {text!r}: {value!r} is not an integer")
+
+
 def parse_source(text: str) -> tuple[pathlib.Path, float]:
     """DIR or DIR:WEIGHT."""
     folder, _, weight = text.rpartition(":") if ":" in text else (text, "", "")
@@ -138,6 +151,8 @@ def main() -> None:
     parser.add_argument("--crop-scale", type=float, default=SamplerConfig.crop_scale[0], metavar="LO",
                         help="smallest area fraction of a clip's random resized crop (default %(default)s; the "
                              "largest is 1)")
+    parser.add_argument("--arch", type=parse_arch, action="append", default=[], metavar="FIELD=VALUE",
+                        help="change one size of the rarm-tiny architecture, e.g. patch_size=8 (repeatable)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--threads", type=int, default=2)
     parser.add_argument("--precision", choices=("f32", "bf16", "auto"), default="f32",
@@ -152,8 +167,13 @@ def main() -> None:
     args = parser.parse_args()
     from tqdm import tqdm
 
+    try:
+        cfg = dataclasses.replace(TINY, **dict(args.arch))
+        cfg.validate()
+    except ValueError as e:
+        parser.error(f"--arch: {e}")
     if args.export_untrained:
-        checkpoint.export(initial_model(TINY, args.seed), args.export_untrained)
+        checkpoint.export(initial_model(cfg, args.seed), args.export_untrained)
         return
     if args.out is None:
         parser.error("--out is required (except with --export-untrained)")
@@ -163,9 +183,9 @@ def main() -> None:
         parser.error(f"--twin-weight {args.twin_weight}: must be > 0, and needs --still-twins")
     init = checkpoint.load(args.init) if args.init else None
     # The gate's default slack may differ (train.choose_slack --write sets it); the architecture may not.
-    if init is not None and dataclasses.replace(init.cfg, gate_slack=TINY.gate_slack,
-                                                gate_slack_unit=TINY.gate_slack_unit) != TINY:
-        parser.error(f"--init {args.init}: its architecture is not the one this script trains")
+    if init is not None and dataclasses.replace(init.cfg, gate_slack=cfg.gate_slack,
+                                                gate_slack_unit=cfg.gate_slack_unit) != cfg:
+        parser.error(f"--init {args.init}: its architecture is not the one this script trains (see --arch)")
     torch.set_num_threads(args.threads)
     device = torch.device("cuda" if torch.cuda.is_available() else "cpu")
     product_dtype = precision.training_dtype(args.precision, device)
@@ -175,7 +195,6 @@ def main() -> None:
     sampler_cfg = (SamplerConfig(disjoint_negatives=1, still_negatives=1) if args.still_twins
                    else SamplerConfig())
     sampler_cfg = dataclasses.replace(sampler_cfg, crop_scale=(args.crop_scale, 1.0))
-    cfg = TINY
     sources = [load_videos(folder, min_frames(cfg, sampler_cfg)) for folder, _ in data]
     weights = [weight for _, weight in data]
     roles = clip_roles(sampler_cfg)
