@@ -107,7 +107,8 @@ def plot_loss(log_path: pathlib.Path, png_path: pathlib.Path) -> None:
 def parse_arch(text: str) -> tuple[str, int]:
     """FIELD=VALUE for an integer size of ModelConfig."""
     field, sep, value = text.partition("=")
-    sizes = {f.name for f in dataclasses.fields(ModelConfig) if f.type in (int, "int")}
+    sizes = {f.name for f in dataclasses.fields(ModelConfig)
+             if f.type in (int, "int") and f.name != "format_version"}
     if not sep or field not in sizes:
         raise argparse.ArgumentTypeError(f"--arch {text!r}: expected FIELD=INTEGER with FIELD one of "
                                          f"{', '.join(sorted(sizes))}")
