@@ -345,4 +345,11 @@ def test_arch_changes_one_size_of_the_trained_architecture(tmp_path):
     assert "is not an integer" in untrained(tmp_path / "x", "patch_size=eight").stderr
     assert "multiple of patch_size" in untrained(tmp_path / "x", "patch_size=7").stderr
     # Fine-tuning keeps the architecture of the checkpoint it starts from, so --arch must say it again.
-    assert "its architecture is not" in run_training(tmp_path / "run", tmp_path, "--init", small).stderr
+    from test_adapt import write_video_folder
+    data = tmp_path / "videos"
+    write_video_folder(data, 40, [(0, 255, 0), (255, 0, 0), (0, 255, 255)], 5)
+    assert "its architecture is not" in run_training(tmp_path / "run", data, "--init", small).stderr
+    result = run_training(tmp_path / "run", data, "--init", small, "--steps", 1, "--arch", "patch_size=8",
+                          "--arch", "encoder_layers=2")
+    assert result.returncode == 0, result.stderr
+    assert checkpoint.load(tmp_path / "run" / "model.safetensors").cfg == cfg

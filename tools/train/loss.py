@@ -11,13 +11,16 @@ from rarm_ref.model import RarmModel
 from .sampler import ANCHOR, POSITIVE
 
 
+def encode_sampled_clips(model: RarmModel, clips: torch.Tensor) -> torch.Tensor:
+    """Clip representations [N, n, C] of sampled clips [N, T, 3, S, S]."""
+    return model.encode_clips(model.encode_frames(clips.flatten(0, 1)).unflatten(0, clips.shape[:2]))
+
+
 def snn_loss(model: RarmModel, clips: torch.Tensor, roles: list[int], tau: float = 0.1,
              region_anchors: bool = False, twins: torch.Tensor | None = None, twin_weight: float = 1.0):
     """clips [V·K, T, 3, S, S] from V videos with K clips each (roles per clip of one video); see
     snn_loss_on_clips."""
-    n_clips, T = clips.shape[:2]
-    pooled = model.encode_frames(clips.flatten(0, 1)).unflatten(0, (n_clips, T))
-    return snn_loss_on_clips(model, model.encode_clips(pooled), roles, tau, region_anchors=region_anchors,
+    return snn_loss_on_clips(model, encode_sampled_clips(model, clips), roles, tau, region_anchors=region_anchors,
                              twins=twins, twin_weight=twin_weight)
 
 

@@ -26,6 +26,7 @@ import torch
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))
 from rarm_ref import checkpoint  # noqa: E402
 from rarm_ref.model import RarmModel  # noqa: E402
+from train.loss import encode_sampled_clips  # noqa: E402
 from train.sampler import (DISJOINT, POSITIVE, REVERSED, STILL, ClipSampler, SamplerConfig,  # noqa: E402
                            clip_roles, min_frames)
 from train.videos import load_videos, video_ids  # noqa: E402
@@ -42,11 +43,8 @@ def sampler_config(augment: bool) -> SamplerConfig:
 
 def anchor_scores(model: RarmModel, clips: np.ndarray) -> torch.Tensor:
     """g(anchor, c) for every clip c of one video's clips [K, T, 3, S, S], the anchor first."""
-    x = torch.from_numpy(clips)
-    z = model.encode_clips(model.encode_frames(x.flatten(0, 1)).unflatten(0, x.shape[:2]))
-    comparator = model.comparator
-    k, v = comparator.keys_values(z)
-    return comparator.score_grid(z[:1], comparator.queries(z[:1]), k, v)[0]
+    z = encode_sampled_clips(model, torch.from_numpy(clips))
+    return model.comparator.score_matrix(z[:1], z)[0]
 
 
 def negative_wins(model: RarmModel, videos: list[dict], augment: bool, anchors_per_video: int = 2,
