@@ -16,7 +16,7 @@ import make_tiny_model
 from rarm_ref import checkpoint
 from rarm_ref.model import RarmModel
 from train import negatives_check
-from train.loss import snn_loss, snn_loss_on_clips
+from train.loss import TwinDifferenceHead, encode_sampled_clips, snn_loss_on_clips, twin_difference_loss
 from train.sampler import (ANCHOR, DISJOINT, POSITIVE, REVERSED, STILL, ClipSampler, SamplerConfig, clip_roles,
                            min_frames)
 from train.videos import load_videos
@@ -107,7 +107,7 @@ def test_loss_prefers_positives_that_match_the_anchor():
     model = RarmModel(CFG)
     roles = clip_roles(PLAIN)
     batch = torch.from_numpy(ClipSampler([[numbered_video(30, t) for t in range(3)]], CFG, PLAIN, seed=2).batch(3))
-    loss, accuracy = snn_loss(model, batch, roles)
+    loss, accuracy = snn_loss_on_clips(model, encode_sampled_clips(model, batch), roles)
     assert torch.isfinite(loss) and 0.0 <= accuracy.item() <= 1.0
     # Chance level: −log(positives / candidates) for equal scores; a random model sits near it.
     candidates = len(roles) * 3 - 1
@@ -174,7 +174,7 @@ def test_still_twin_clips_are_the_anchors_frames_once_objects_differ(bias):
     seen_twin = seen_disjoint = 0
     anchor_videos = set()
     for _ in range(40):
-        clips, twins = sampler.batch_and_twins(1)
+        clips, twins, _ = sampler.batch_and_twins(1)
         anchor = frame_numbers(clips[roles.index(ANCHOR)])
         assert twins.tolist() == [role == STILL and anchor[-1] >= moves_at for role in roles]
         still = clips[roles.index(STILL)]
@@ -193,6 +193,79 @@ def test_still_twin_clips_are_the_anchors_frames_once_objects_differ(bias):
         assert seen_twin == 40
     else:
         assert seen_twin > 0 and seen_disjoint > 0
+
+
+def boxed_twin(n_frames: int, box: tuple[int, int, int, int]) -> dict:
+    """A grey video whose still twin differs only in a white box (rows y0:y1, columns x0:x1) from frame 10 on,
+    and a one-pixel seam elsewhere (which the twin masks ignore)."""
+    size = CFG.image_size
+    frames = np.full((n_frames, size, size, 3), 100, np.uint8)
+    twin = frames.copy()
+    y0, y1, x0, x1 = box
+    twin[10:, y0:y1, x0:x1] = 255
+    twin[10:, 2, 20:30] = 255
+    return {"id": "boxed", "frames": frames, "twin": twin,
+            "object_offset": np.where(np.arange(n_frames) >= 10, 0.1, 0.0)}
+
+
+def test_twin_masks_mark_the_pool_cells_where_the_twin_differs():
+    # CFG: 32×32 frames, a 4×4 patch grid pooled to 3×3 (windows of patches 0–1, 1–2, 2–3).
+    cfg = dataclasses.replace(PLAIN, disjoint_negatives=1, still_negatives=1, still_bias=1.0, twin_masks=True)
+    roles = clip_roles(cfg)
+    video = boxed_twin(30, (26, 30, 1, 5))  # patch row 3, patch column 0: pool row 2, pool column 0
+    for seed in range(6):
+        drawn = ClipSampler(None, CFG, cfg, seed).video_clips(video)
+        still = roles.index(STILL)
+        assert drawn.from_twin == [role == STILL for role in roles]
+        for t, (clip_frame, twin_frame) in enumerate(zip(drawn.clips[0], drawn.clips[still])):
+            expected = np.zeros((3, 3), np.float32)
+            if not np.array_equal(clip_frame, twin_frame):  # the box is there, on the left or (flipped) the right
+                expected[2, 0 if twin_frame[0, 28, 2] != clip_frame[0, 28, 2] else 2] = 1.0
+            assert np.array_equal(drawn.twin_masks[still][t], expected), (seed, t)
+        assert all(not m.any() for i, m in enumerate(drawn.twin_masks) if i != still)
+
+
+def test_a_twin_shares_the_anchors_augmentation_only_with_twin_masks():
+    jittered = dataclasses.replace(SamplerConfig(), disjoint_negatives=1, still_negatives=1, still_bias=1.0)
+    still = clip_roles(jittered).index(STILL)
+    for masks in (True, False):
+        sampler = ClipSampler(None, CFG, dataclasses.replace(jittered, twin_masks=masks), 4)
+        applied = []
+        apply = sampler.apply
+        sampler.apply = lambda frames, aug: applied.append(aug) or apply(frames, aug)
+        drawn = sampler.video_clips(boxed_twin(30, (26, 30, 1, 5)))
+        assert (applied[still] is applied[0]) == masks
+        assert len({id(aug) for aug in applied}) == len(applied) - masks  # every other clip draws its own
+        assert drawn.twin_masks[still].any() == masks
+
+
+def test_twin_difference_loss_rewards_tokens_that_differ_where_the_twin_does():
+    roles = clip_roles(dataclasses.replace(PLAIN, disjoint_negatives=1, still_negatives=1))
+    per_video, cells, dim = len(roles), CFG.pool_grid ** 2, 4
+    still = roles.index(STILL)
+    twins = torch.tensor([role == STILL for role in roles] * 2)
+    twins[per_video + still] = False  # the second video had no twin at its anchor
+    masks = torch.zeros(2 * per_video, CFG.clip_length, CFG.pool_grid, CFG.pool_grid)
+    masks[still, :, 0, 1] = 1.0
+    head = TwinDifferenceHead(dim)
+    with torch.no_grad():
+        head.linear.weight.fill_(4.0)
+        head.linear.bias.fill_(-2.0)
+
+    def loss_when_differing_at(cell: int) -> float:
+        pooled = torch.zeros(2 * per_video, CFG.clip_length, cells, dim)
+        pooled[still, :, cell] = 1.0  # the twin's tokens differ from the anchor's in one cell
+        return twin_difference_loss(head, pooled, roles, twins, masks).item()
+
+    right, wrong = loss_when_differing_at(1), loss_when_differing_at(4)
+    # Differing at the masked cell: logit 14 there, −2 elsewhere; at another cell the two are swapped.
+    assert right == pytest.approx((np.log1p(np.exp(-14.0)) + np.log1p(np.exp(-2.0))) / 2, rel=1e-5)
+    assert wrong == pytest.approx((np.log1p(np.exp(2.0)) + (np.log1p(np.exp(14.0)) + 7 * np.log1p(np.exp(-2.0))) / 8)
+                                  / 2, rel=1e-5)
+    pooled = torch.zeros(2 * per_video, CFG.clip_length, cells, dim, requires_grad=True)
+    none = twin_difference_loss(head, pooled, roles, torch.zeros_like(twins), masks)
+    none.backward()
+    assert none.item() == 0.0 and pooled.grad is not None
 
 
 def test_videos_without_twins_fill_the_still_slot_with_a_disjoint_clip():
@@ -327,6 +400,31 @@ def test_a_training_run_records_its_settings_and_resumes(tmp_path):
     from test_adapt import TINY_MODEL  # another architecture
     assert "its architecture is not" in run_training(tmp_path / "x", data, "--init", TINY_MODEL).stderr
     assert "needs --still-twins" in run_training(tmp_path / "x", data, "--twin-weight", 2).stderr
+    assert "needs --still-twins" in run_training(tmp_path / "x", data, "--twin-difference", 1).stderr
+
+
+def test_a_run_with_the_twin_difference_loss_logs_it_and_resumes(tmp_path):
+    data = tmp_path / "twins"
+    entries = []
+    for i in range(2):
+        video = boxed_twin(40, (20 + 4 * i, 26 + 4 * i, 4, 10))  # long enough for the sampler's largest stride
+        video["twin"][:10] = video["twin"][10]  # the box is there from the first frame
+        video["object_offset"][:] = 0.1
+        write_frames(data / f"play/{i:05d}", video["frames"])
+        write_frames(data / f"twin/{i:05d}", video["twin"])
+        entries.append({"id": f"play/{i:05d}", "twin": f"twin/{i:05d}",
+                        "object_offset": video["object_offset"].tolist()})
+    (data / "manifest.json").write_text(json.dumps(entries))
+    out = tmp_path / "run"
+    for steps in (2, 3):
+        result = run_training(out, data, "--steps", steps, "--still-twins", "--twin-difference", 1,
+                              *(["--resume"] if steps == 3 else []))
+        assert result.returncode == 0, result.stderr
+    rows = (out / "loss.csv").read_text().splitlines()
+    assert rows[0].endswith(",twin_difference") and len(rows) == 4
+    # Every anchor of these videos has a twin that differs (its rows), so the loss is measured at every step.
+    assert all(float(row.split(",")[-1]) > 0 for row in rows[1:])
+    assert json.loads((out / "config.json").read_text())["sampler"]["twin_masks"] is True
 
 
 def test_arch_changes_one_size_of_the_trained_architecture(tmp_path):

@@ -1,5 +1,6 @@
 # SPDX-License-Identifier: Apache-2.0
-"""The soft-nearest-neighbours objective of model.md §4 over one batch of sampled clips."""
+"""The soft-nearest-neighbours objective of model.md §4 over one batch of sampled clips, and (beyond the paper)
+a twin-difference objective that asks the pooled frame tokens where a clip and its still twin differ."""
 from __future__ import annotations
 
 import math
@@ -11,17 +12,47 @@ from rarm_ref.model import RarmModel
 from .sampler import ANCHOR, POSITIVE
 
 
+def encode_sampled_frames(model: RarmModel, clips: torch.Tensor) -> torch.Tensor:
+    """Pooled frame tokens [N, T, G², D] of sampled clips [N, T, 3, S, S]."""
+    return model.encode_frames(clips.flatten(0, 1)).unflatten(0, clips.shape[:2])
+
+
 def encode_sampled_clips(model: RarmModel, clips: torch.Tensor) -> torch.Tensor:
     """Clip representations [N, n, C] of sampled clips [N, T, 3, S, S]."""
-    return model.encode_clips(model.encode_frames(clips.flatten(0, 1)).unflatten(0, clips.shape[:2]))
+    return model.encode_clips(encode_sampled_frames(model, clips))
 
 
-def snn_loss(model: RarmModel, clips: torch.Tensor, roles: list[int], tau: float = 0.1,
-             region_anchors: bool = False, twins: torch.Tensor | None = None, twin_weight: float = 1.0):
-    """clips [V·K, T, 3, S, S] from V videos with K clips each (roles per clip of one video); see
-    snn_loss_on_clips."""
-    return snn_loss_on_clips(model, encode_sampled_clips(model, clips), roles, tau, region_anchors=region_anchors,
-                             twins=twins, twin_weight=twin_weight)
+class TwinDifferenceHead(torch.nn.Module):
+    """Training only, never exported: a logit per pool cell, from |token − twin's token|, that the cell differs.
+
+    The still twins' objects cover a few pixels, and the contrastive loss alone did not make the pooled tokens
+    carry them (models/README.md). A linear read-out of the token difference can only say where the clips
+    differ if the encoder keeps a few-pixel change in the tokens of its own cell."""
+
+    def __init__(self, dim: int):
+        super().__init__()
+        self.linear = torch.nn.Linear(dim, 1)
+
+    def forward(self, pooled: torch.Tensor, twin_pooled: torch.Tensor) -> torch.Tensor:
+        return self.linear((pooled - twin_pooled).abs()).squeeze(-1)
+
+
+def twin_difference_loss(head: TwinDifferenceHead, pooled: torch.Tensor, roles: list[int], twins: torch.Tensor,
+                         twin_masks: torch.Tensor) -> torch.Tensor:
+    """pooled [V·K, T, G², D] in `roles` order per video; twins (bool [V·K]) marks the still twins' clips, each
+    at its video's anchor frames under the anchor's augmentation, and twin_masks [V·K, T, G, G] where they
+    differ. Binary cross-entropy of TwinDifferenceHead per cell, the differing and the equal cells weighted
+    alike (the objects fill few cells). 0 for a batch without twins."""
+    still = torch.nonzero(twins).squeeze(1)
+    if still.numel() == 0:
+        return pooled.sum() * 0.0
+    anchors = still - still % len(roles) + roles.index(ANCHOR)
+    logits = head(pooled[still], pooled[anchors])
+    target = twin_masks[still].flatten(2).to(logits.dtype)
+    per_cell = torch.nn.functional.binary_cross_entropy_with_logits(logits, target, reduction="none")
+    differs = target > 0.5
+    parts = [per_cell[cells].mean() for cells in (differs, ~differs) if cells.any()]
+    return torch.stack(parts).mean()
 
 
 def snn_loss_on_clips(model: RarmModel, x: torch.Tensor, roles: list[int], tau: float = 0.1,

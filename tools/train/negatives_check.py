@@ -58,11 +58,11 @@ def negative_wins(model: RarmModel, videos: list[dict], augment: bool, anchors_p
     with torch.no_grad():
         for video in videos:
             for _ in range(anchors_per_video):
-                clips, from_twin = sampler.video_clips(video)
-                scores = anchor_scores(model, np.stack(clips)).numpy()
+                drawn = sampler.video_clips(video)
+                scores = anchor_scores(model, np.stack(drawn.clips)).numpy()
                 best_positive = scores[roles == POSITIVE].max()
                 kind_of = roles.copy()
-                kind_of[(roles == STILL) & ~np.asarray(from_twin)] = DISJOINT
+                kind_of[(roles == STILL) & ~np.asarray(drawn.from_twin)] = DISJOINT
                 for kind, role in KINDS.items():
                     if (kind_of == role).any():
                         counts[kind][0] += 1

@@ -8,7 +8,9 @@ paper, (4) a video rendered with a still twin (`rarm-sim play --twins`: the same
 can give the twin's clip at the anchor's own frames once the objects differ: the arm matches, the objects do
 not, which only a comparator that looks at the objects can tell apart.
 Augmentation: one random resized crop and one colour jitter per clip, the same for all its frames; one
-horizontal flip decision per video, shared by all its clips.
+horizontal flip decision per video, shared by all its clips. With `twin_masks` a twin's clip shares the
+anchor's crop and jitter instead, so that the two differ only where the objects do, and where that is (per frame
+and pool cell) comes with the batch, for the twin-difference objective of train.loss.
 """
 from __future__ import annotations
 
@@ -28,12 +30,40 @@ class SamplerConfig:
     still_negatives: int = 0         # twin clips at the anchor's frames (a disjoint clip where there is none)
     still_offset: float = 0.04       # metres an object must be away from its twin at a clip's last frame
     still_bias: float = 0.75         # chance that a twinned video's anchor region starts where objects differ
+    twin_masks: bool = False         # a twin's clip shares the anchor's augmentation, and where they differ is given
     strides: tuple = (1, 2, 3)       # frame stride of a video's clips, drawn per video
     region_clips: int = 3            # anchor region length, in clip starts beyond the first
     crop_scale: tuple = (0.55, 1.0)  # area fraction of the random resized crop
     crop_ratio: tuple = (0.75, 1.333)
     jitter: float = 0.3              # brightness/contrast/saturation strength
 
+
+@dataclasses.dataclass
+class Augmentation:
+    """One clip's crop (rows y0:y0+ch, columns x0:x0+cw), flip and colour change."""
+    y0: int
+    x0: int
+    ch: int
+    cw: int
+    flip: bool
+    brightness: float
+    contrast: float
+    saturation: float
+    tint: np.ndarray
+
+
+@dataclasses.dataclass
+class VideoClips:
+    """One video's augmented clips [T, 3, S, S] in clip_roles order; per clip whether it is the still twin's,
+    and for those the pool cells [T, G, G] where it differs from the anchor clip (1) or not (0)."""
+    clips: list[np.ndarray]
+    from_twin: list[bool]
+    twin_masks: list[np.ndarray]
+
+
+# A pixel differs from its twin's where some channel differs by more than this (of 255): above the
+# renderer's edge noise, below any object's contrast with the table.
+TWIN_PIXEL_DIFFERENCE = 30
 
 # Roles of the clips a video contributes, in order.
 ANCHOR, POSITIVE, DISJOINT, REVERSED, STILL = 0, 1, 2, 3, 4
@@ -75,8 +105,10 @@ class ClipSampler:
         """float32 [n_videos · clips_per_video, T, 3, S, S]; clips ordered by video, then by clip_roles."""
         return self.batch_and_twins(n_videos)[0]
 
-    def batch_and_twins(self, n_videos: int) -> tuple[np.ndarray, np.ndarray]:
-        """A batch and, per clip, whether it is a still twin's clip (bool [n_videos · clips_per_video])."""
+    def batch_and_twins(self, n_videos: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """A batch, per clip whether it is a still twin's clip (bool [n_videos · clips_per_video]), and per
+        clip the pool cells where a twin's clip differs from its anchor (float32 [n_videos · clips_per_video,
+        T, G, G], zero for the other clips)."""
         if n_videos > sum(len(s) for s in self.sources):
             raise ValueError(f"a batch of {n_videos} videos needs at least that many videos in the sources")
         counts = self.rng.multinomial(n_videos, self.weights)
@@ -88,19 +120,29 @@ class ClipSampler:
             if all(candidate is not c for c in chosen):
                 chosen.append(candidate)
         planned = [self.video_clips(video) for video in chosen]
-        return (np.stack([clip for clips, _ in planned for clip in clips]),
-                np.asarray([twin for _, twins in planned for twin in twins]))
+        return (np.stack([clip for p in planned for clip in p.clips]),
+                np.asarray([twin for p in planned for twin in p.from_twin]),
+                np.stack([mask for p in planned for mask in p.twin_masks]))
 
-    def video_clips(self, video: dict) -> tuple[list[np.ndarray], list[bool]]:
-        """One video's augmented clips in clip_roles order, and per clip whether it is the still twin's."""
+    def video_clips(self, video: dict) -> VideoClips:
+        """One video's augmented clips, which of them is the still twin's, and where that one differs."""
         frames, twin_frames = video["frames"], video.get("twin")
         # The comparator is directional and at deployment the rollout that moved nothing is the query: the
         # twin is the anchor's video half of the time.
         if twin_frames is not None and self.cfg.still_negatives and self.rng.integers(2):
             frames, twin_frames = twin_frames, frames
         indices, flip, from_twin = self.clip_plan(frames.shape[0], video.get("object_offset"))
-        return [self.augment((twin_frames if twin else frames)[idx], flip)
-                for idx, twin in zip(indices, from_twin)], from_twin
+        grid = self.model_cfg.pool_grid
+        no_mask = np.zeros((self.model_cfg.clip_length, grid, grid), np.float32)
+        anchor_aug = self.draw_augmentation(frames.shape[1:3], flip)
+        clips, masks = [], []
+        for role, idx, twin in zip(clip_roles(self.cfg), indices, from_twin):
+            aligned = role == ANCHOR or (twin and self.cfg.twin_masks)
+            aug = anchor_aug if aligned else self.draw_augmentation(frames.shape[1:3], flip)
+            clips.append(self.apply((twin_frames if twin else frames)[idx], aug))
+            masks.append(self.twin_mask(frames[idx], twin_frames[idx], aug) if twin and self.cfg.twin_masks
+                         else no_mask)
+        return VideoClips(clips, from_twin, masks)
 
     def clip_plan(self, n: int, object_offset: np.ndarray | None = None
                   ) -> tuple[list[np.ndarray], bool, list[bool]]:
@@ -152,28 +194,52 @@ class ClipSampler:
 
     def augment(self, frames: np.ndarray, flip: bool) -> np.ndarray:
         """[T, H, W, 3] uint8 → [T, 3, S, S] normalised, one crop and one jitter for all the frames."""
-        cfg, S = self.cfg, self.model_cfg.image_size
-        h, w = frames.shape[1:3]
+        return self.apply(frames, self.draw_augmentation(frames.shape[1:3], flip))
+
+    def draw_augmentation(self, shape: tuple[int, int], flip: bool) -> Augmentation:
+        cfg = self.cfg
+        h, w = shape
         area = h * w * self.rng.uniform(*cfg.crop_scale)
         ratio = np.exp(self.rng.uniform(np.log(cfg.crop_ratio[0]), np.log(cfg.crop_ratio[1])))
         cw = int(min(w, round(np.sqrt(area * ratio))))
         ch = int(min(h, round(np.sqrt(area / ratio))))
         y0 = int(self.rng.integers(0, h - ch + 1))
         x0 = int(self.rng.integers(0, w - cw + 1))
-        brightness = 1 + self.rng.uniform(-cfg.jitter, cfg.jitter)
-        contrast = 1 + self.rng.uniform(-cfg.jitter, cfg.jitter)
-        saturation = 1 + self.rng.uniform(-cfg.jitter, cfg.jitter)
+        brightness, contrast, saturation = 1 + self.rng.uniform(-cfg.jitter, cfg.jitter, size=3)
         tint = self.rng.uniform(-0.05, 0.05, size=3).astype(np.float32)
+        return Augmentation(y0, x0, ch, cw, flip, brightness, contrast, saturation, tint)
+
+    def apply(self, frames: np.ndarray, aug: Augmentation) -> np.ndarray:
+        """[T, H, W, 3] uint8 → [T, 3, S, S] normalised under `aug`."""
+        S = self.model_cfg.image_size
         out = np.empty((frames.shape[0], 3, S, S), np.float32)
         for t, frame in enumerate(frames):
-            crop = frame[y0:y0 + ch, x0:x0 + cw]
-            interp = cv2.INTER_AREA if ch >= S and cw >= S else cv2.INTER_LINEAR
+            crop = frame[aug.y0:aug.y0 + aug.ch, aug.x0:aug.x0 + aug.cw]
+            interp = cv2.INTER_AREA if aug.ch >= S and aug.cw >= S else cv2.INTER_LINEAR
             x = cv2.resize(crop, (S, S), interpolation=interp).astype(np.float32) / 255.0
-            if flip:
+            if aug.flip:
                 x = x[:, ::-1]
             gray = x.mean(axis=2, keepdims=True)
-            x = gray + (x - gray) * saturation
-            x = (x - x.mean()) * contrast + x.mean()
-            x = np.clip(x * brightness + tint, 0.0, 1.0)
+            x = gray + (x - gray) * aug.saturation
+            x = (x - x.mean()) * aug.contrast + x.mean()
+            x = np.clip(x * aug.brightness + aug.tint, 0.0, 1.0)
             out[t] = ((x - self.mean) / self.std).transpose(2, 0, 1)
         return out
+
+    def twin_mask(self, frames: np.ndarray, twin_frames: np.ndarray, aug: Augmentation) -> np.ndarray:
+        """float32 [T, G, G]: 1 where a pool cell of the augmented clip holds a pixel that differs from the
+        twin's, 0 elsewhere. The cells follow the crop and the flip, as the pooled tokens do."""
+        grid = self.model_cfg.pool_grid
+        rows = slice(aug.y0, aug.y0 + aug.ch)
+        cols = slice(aug.x0, aug.x0 + aug.cw)
+        diff = np.abs(frames[:, rows, cols].astype(np.int16) - twin_frames[:, rows, cols]).max(axis=3)
+        differs = (diff > TWIN_PIXEL_DIFFERENCE).astype(np.uint8)
+        # An opening drops one-pixel seams (the arm's outline a sub-pixel shift apart) and keeps blobs.
+        blobs = [cv2.morphologyEx(d, cv2.MORPH_OPEN, np.ones((2, 2), np.uint8)).astype(np.float32) for d in differs]
+        patches = self.model_cfg.grid
+        in_patch = np.stack([cv2.resize(d, (patches, patches), interpolation=cv2.INTER_AREA) for d in blobs]) > 0
+        # The windows of adaptive average pooling (RarmModel.pool): a cell differs if one of its patches does.
+        windows = [(i * patches // grid, -(-(i + 1) * patches // grid)) for i in range(grid)]
+        cells = np.array([[[frame[r0:r1, c0:c1].any() for c0, c1 in windows] for r0, r1 in windows]
+                          for frame in in_patch])
+        return (cells[:, :, ::-1] if aug.flip else cells).astype(np.float32)

@@ -30,7 +30,8 @@ sys.path.insert(0, str(TOOLS))
 from rarm_ref import checkpoint, precision  # noqa: E402
 from rarm_ref.config import ModelConfig  # noqa: E402
 from rarm_ref.model import RarmModel  # noqa: E402
-from train.loss import snn_loss  # noqa: E402
+from train.loss import (TwinDifferenceHead, encode_sampled_frames, snn_loss_on_clips,  # noqa: E402
+                        twin_difference_loss)
 from train.sampler import ClipSampler, SamplerConfig, clip_roles, min_frames  # noqa: E402
 from train.videos import load_videos  # noqa: E402
 
@@ -54,8 +55,7 @@ class BatchStream(torch.utils.data.IterableDataset):
         worker = torch.utils.data.get_worker_info()
         sampler = ClipSampler(sources, cfg, sampler_cfg, seed + (worker.id if worker else 0), weights)
         while True:
-            clips, twins = sampler.batch_and_twins(batch_videos)
-            yield torch.from_numpy(clips), torch.from_numpy(twins)
+            yield tuple(torch.from_numpy(a) for a in sampler.batch_and_twins(batch_videos))
 
 
 def initial_model(cfg: ModelConfig, seed: int) -> RarmModel:
@@ -147,6 +147,10 @@ def main() -> None:
                              "frames, for videos rendered with twins whose objects moved there")
     parser.add_argument("--twin-weight", type=float, default=1.0, metavar="W",
                         help="with --still-twins: each twin's clip counts as W negatives in the loss (default 1)")
+    parser.add_argument("--twin-difference", type=float, default=0.0, metavar="W",
+                        help="with --still-twins: add W times the twin-difference loss (train.loss), which asks "
+                             "the pooled frame tokens where a twin's clip differs from its anchor; its clip then "
+                             "shares the anchor's crop and colour (default 0: off)")
     parser.add_argument("--init", type=pathlib.Path, metavar="CKPT",
                         help="start from this checkpoint's weights (fine-tuning) instead of --seed's initial ones")
     parser.add_argument("--crop-scale", type=float, default=SamplerConfig.crop_scale[0], metavar="LO",
@@ -182,6 +186,8 @@ def main() -> None:
         parser.error(f"--crop-scale {args.crop_scale}: must be in (0, 1]")
     if args.twin_weight <= 0 or (args.twin_weight != 1 and not args.still_twins):
         parser.error(f"--twin-weight {args.twin_weight}: must be > 0, and needs --still-twins")
+    if args.twin_difference < 0 or (args.twin_difference and not args.still_twins):
+        parser.error(f"--twin-difference {args.twin_difference}: must be >= 0, and needs --still-twins")
     init = checkpoint.load(args.init) if args.init else None
     # The gate's default slack may differ (train.choose_slack --write sets it); the architecture may not.
     if init is not None and dataclasses.replace(init.cfg, gate_slack=cfg.gate_slack,
@@ -195,19 +201,24 @@ def main() -> None:
     data = args.data or [(ROOT.parent / "shared/data/videos", 1.0)]
     sampler_cfg = (SamplerConfig(disjoint_negatives=1, still_negatives=1) if args.still_twins
                    else SamplerConfig())
-    sampler_cfg = dataclasses.replace(sampler_cfg, crop_scale=(args.crop_scale, 1.0))
+    sampler_cfg = dataclasses.replace(sampler_cfg, crop_scale=(args.crop_scale, 1.0),
+                                      twin_masks=args.twin_difference > 0)
     sources = [load_videos(folder, min_frames(cfg, sampler_cfg)) for folder, _ in data]
     weights = [weight for _, weight in data]
     roles = clip_roles(sampler_cfg)
 
     model = init if init is not None else initial_model(cfg, args.seed)
     model.to(device)
-    optimiser = torch.optim.AdamW(model.parameters(), lr=args.lr, weight_decay=args.weight_decay)
+    twin_head = TwinDifferenceHead(cfg.encoder_dim).to(device) if args.twin_difference else None
+    trained = list(model.parameters()) + (list(twin_head.parameters()) if twin_head else [])
+    optimiser = torch.optim.AdamW(trained, lr=args.lr, weight_decay=args.weight_decay)
     ckpt_path, log_path = args.out / "checkpoint.pt", args.out / "loss.csv"
     state = {"step": 0, "elapsed": 0.0, "total_steps": args.steps}
     if args.resume and ckpt_path.exists():
         saved = torch.load(ckpt_path, map_location=device)
         model.load_state_dict(saved["model"])
+        if twin_head:
+            twin_head.load_state_dict(saved["twin_head"])
         optimiser.load_state_dict(saved["optimiser"])
         state = saved["state"]
         torch.set_rng_state(saved["torch_rng"])
@@ -231,16 +242,17 @@ def main() -> None:
 
     def save():
         torch.save({"model": model.state_dict(), "optimiser": optimiser.state_dict(), "state": state,
-                    "torch_rng": torch.get_rng_state()}, ckpt_path)
+                    "torch_rng": torch.get_rng_state(),
+                    "twin_head": twin_head.state_dict() if twin_head else None}, ckpt_path)
 
     log = log_path.open("a", newline="")
     writer = csv.writer(log)
     if state["step"] == 0:
-        writer.writerow(["step", "loss", "accuracy", "lr", "elapsed_s"])
+        writer.writerow(["step", "loss", "accuracy", "lr", "elapsed_s", "twin_difference"])
     start = time.time() - state["elapsed"]
     bar = tqdm(total=args.steps or None, initial=state["step"], unit="step")
     model.train()
-    for clips, twins in stream:
+    for clips, twins, twin_masks in stream:
         elapsed = time.time() - start
         if args.steps:
             total = args.steps
@@ -257,18 +269,24 @@ def main() -> None:
         for group in optimiser.param_groups:
             group["lr"] = lr
         with precision.products(product_dtype):
-            loss, accuracy = snn_loss(model, clips.to(device), roles, region_anchors=args.region_anchors,
-                                      twins=twins, twin_weight=args.twin_weight)
+            pooled = encode_sampled_frames(model, clips.to(device))
+            loss, accuracy = snn_loss_on_clips(model, model.encode_clips(pooled), roles,
+                                               region_anchors=args.region_anchors, twins=twins,
+                                               twin_weight=args.twin_weight)
+            twin_loss = (twin_difference_loss(twin_head, pooled, roles, twins.to(device), twin_masks.to(device))
+                         if twin_head else None)
+        total_loss = loss + args.twin_difference * twin_loss if twin_head else loss
         optimiser.zero_grad(set_to_none=True)
-        loss.backward()
-        torch.nn.utils.clip_grad_norm_(model.parameters(), 1.0)
+        total_loss.backward()
+        torch.nn.utils.clip_grad_norm_(trained, 1.0)
         optimiser.step()
         state["step"] += 1
         state["elapsed"] = time.time() - start
         writer.writerow([state["step"], f"{loss.item():.5f}", f"{accuracy.item():.4f}", f"{lr:.3e}",
-                         f"{state['elapsed']:.1f}"])
+                         f"{state['elapsed']:.1f}", f"{twin_loss.item():.5f}" if twin_head else ""])
         bar.update(1)
-        bar.set_postfix(loss=f"{loss.item():.3f}", acc=f"{accuracy.item():.2f}", lr=f"{lr:.1e}")
+        bar.set_postfix(loss=f"{loss.item():.3f}", acc=f"{accuracy.item():.2f}", lr=f"{lr:.1e}",
+                        **({"twin": f"{twin_loss.item():.3f}"} if twin_head else {}))
         if state["step"] % args.save_every == 0:
             log.flush()
             save()
