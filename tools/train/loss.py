@@ -25,9 +25,9 @@ def encode_sampled_clips(model: RarmModel, clips: torch.Tensor) -> torch.Tensor:
 class TwinDifferenceHead(torch.nn.Module):
     """Training only, never exported: a logit per pool cell, from |token − twin's token|, that the cell differs.
 
-    The still twins' objects cover a few pixels, and the contrastive loss alone did not make the pooled tokens
-    carry them (models/README.md). A linear read-out of the token difference can only say where the clips
-    differ if the encoder keeps a few-pixel change in the tokens of its own cell."""
+    The still twins' objects cover a few pixels, and the contrastive loss alone did not teach the comparator to
+    tell a twin from its clip (models/README.md). A linear read-out of the token difference can only say where
+    the clips differ if the encoder keeps a few-pixel change in the tokens of its own cell."""
 
     def __init__(self, dim: int):
         super().__init__()

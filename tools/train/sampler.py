@@ -61,8 +61,7 @@ class VideoClips:
     twin_masks: list[np.ndarray]
 
 
-# A pixel differs from its twin's where some channel differs by more than this (of 255): above the
-# renderer's edge noise, below any object's contrast with the table.
+# A pixel differs from its twin's where some channel differs by more than this (of 255).
 TWIN_PIXEL_DIFFERENCE = 30
 
 # Roles of the clips a video contributes, in order.
@@ -197,6 +196,7 @@ class ClipSampler:
         return self.apply(frames, self.draw_augmentation(frames.shape[1:3], flip))
 
     def draw_augmentation(self, shape: tuple[int, int], flip: bool) -> Augmentation:
+        """A random crop of frames of `shape` (H, W) and a random colour change, with the video's `flip`."""
         cfg = self.cfg
         h, w = shape
         area = h * w * self.rng.uniform(*cfg.crop_scale)
