@@ -213,6 +213,7 @@ def test_twin_masks_mark_the_pool_cells_where_the_twin_differs():
     cfg = dataclasses.replace(PLAIN, disjoint_negatives=1, still_negatives=1, still_bias=1.0, twin_masks=True)
     roles = clip_roles(cfg)
     video = boxed_twin(30, (26, 30, 1, 5))  # patch row 3, patch column 0: pool row 2, pool column 0
+    seen_columns = set()
     for seed in range(6):
         drawn = ClipSampler(None, CFG, cfg, seed).video_clips(video)
         still = roles.index(STILL)
@@ -220,9 +221,12 @@ def test_twin_masks_mark_the_pool_cells_where_the_twin_differs():
         for t, (clip_frame, twin_frame) in enumerate(zip(drawn.clips[0], drawn.clips[still])):
             expected = np.zeros((3, 3), np.float32)
             if not np.array_equal(clip_frame, twin_frame):  # the box is there, on the left or (flipped) the right
-                expected[2, 0 if twin_frame[0, 28, 2] != clip_frame[0, 28, 2] else 2] = 1.0
+                column = 0 if twin_frame[0, 28, 2] != clip_frame[0, 28, 2] else 2
+                expected[2, column] = 1.0
+                seen_columns.add(column)
             assert np.array_equal(drawn.twin_masks[still][t], expected), (seed, t)
         assert all(not m.any() for i, m in enumerate(drawn.twin_masks) if i != still)
+    assert seen_columns == {0, 2}  # both flips were drawn
 
 
 def test_a_twin_shares_the_anchors_augmentation_only_with_twin_masks():
