@@ -243,6 +243,21 @@ def test_a_twin_shares_the_anchors_augmentation_only_with_twin_masks():
         assert drawn.twin_masks[still].any() == masks
 
 
+def test_shared_augmentation_gives_every_clip_of_a_video_its_anchors_crop_and_colour():
+    twinned = dataclasses.replace(SamplerConfig(), disjoint_negatives=1, still_negatives=1, still_bias=1.0)
+    for shared in (True, False):
+        sampler = ClipSampler(None, CFG, dataclasses.replace(twinned, shared_augmentation=shared), 4)
+        applied = []
+        apply = sampler.apply
+        sampler.apply = lambda frames, aug: applied.append(aug) or apply(frames, aug)
+        per_video = len(clip_roles(twinned))
+        for _ in range(2):
+            sampler.video_clips(boxed_twin(30, (26, 30, 1, 5)))
+        first, second = applied[:per_video], applied[per_video:]
+        distinct = len({id(aug) for aug in first})
+        assert distinct == (1 if shared else per_video)
+        assert first[0] is not second[0]  # each video draws its own
+
 def test_twin_difference_loss_rewards_tokens_that_differ_where_the_twin_does():
     roles = clip_roles(dataclasses.replace(PLAIN, disjoint_negatives=1, still_negatives=1))
     per_video, cells, dim = len(roles), CFG.pool_grid ** 2, 4

@@ -156,6 +156,9 @@ def main() -> None:
     parser.add_argument("--crop-scale", type=float, default=SamplerConfig.crop_scale[0], metavar="LO",
                         help="smallest area fraction of a clip's random resized crop (default %(default)s; the "
                              "largest is 1)")
+    parser.add_argument("--shared-augmentation", action="store_true",
+                        help="all clips of a video share one crop and colour change (default: one per clip), as "
+                             "a rollout shares its reference's camera")
     parser.add_argument("--arch", type=parse_arch, action="append", default=[], metavar="FIELD=VALUE",
                         help="change one size of the rarm-tiny architecture, e.g. patch_size=8 (repeatable)")
     parser.add_argument("--seed", type=int, default=0)
@@ -202,7 +205,8 @@ def main() -> None:
     sampler_cfg = (SamplerConfig(disjoint_negatives=1, still_negatives=1) if args.still_twins
                    else SamplerConfig())
     sampler_cfg = dataclasses.replace(sampler_cfg, crop_scale=(args.crop_scale, 1.0),
-                                      twin_masks=args.twin_difference > 0)
+                                      twin_masks=args.twin_difference > 0,
+                                      shared_augmentation=args.shared_augmentation)
     sources = [load_videos(folder, min_frames(cfg, sampler_cfg)) for folder, _ in data]
     weights = [weight for _, weight in data]
     roles = clip_roles(sampler_cfg)
