@@ -229,14 +229,20 @@ def test_twin_masks_mark_the_pool_cells_where_the_twin_differs():
     assert seen_columns == {0, 2}  # both flips were drawn
 
 
+def recorded_augmentations(sampler: ClipSampler) -> list:
+    """The Augmentation of every clip `sampler` applies from now on, in order."""
+    applied = []
+    apply = sampler.apply
+    sampler.apply = lambda frames, aug: applied.append(aug) or apply(frames, aug)
+    return applied
+
+
 def test_a_twin_shares_the_anchors_augmentation_only_with_twin_masks():
     jittered = dataclasses.replace(SamplerConfig(), disjoint_negatives=1, still_negatives=1, still_bias=1.0)
     still = clip_roles(jittered).index(STILL)
     for masks in (True, False):
         sampler = ClipSampler(None, CFG, dataclasses.replace(jittered, twin_masks=masks), 4)
-        applied = []
-        apply = sampler.apply
-        sampler.apply = lambda frames, aug: applied.append(aug) or apply(frames, aug)
+        applied = recorded_augmentations(sampler)
         drawn = sampler.video_clips(boxed_twin(30, (26, 30, 1, 5)))
         assert (applied[still] is applied[0]) == masks
         assert len({id(aug) for aug in applied}) == len(applied) - masks  # every other clip draws its own
@@ -247,9 +253,7 @@ def test_shared_augmentation_gives_every_clip_of_a_video_its_anchors_crop_and_co
     twinned = dataclasses.replace(SamplerConfig(), disjoint_negatives=1, still_negatives=1, still_bias=1.0)
     for shared in (True, False):
         sampler = ClipSampler(None, CFG, dataclasses.replace(twinned, shared_augmentation=shared), 4)
-        applied = []
-        apply = sampler.apply
-        sampler.apply = lambda frames, aug: applied.append(aug) or apply(frames, aug)
+        applied = recorded_augmentations(sampler)
         per_video = len(clip_roles(twinned))
         for _ in range(2):
             sampler.video_clips(boxed_twin(30, (26, 30, 1, 5)))
@@ -257,6 +261,7 @@ def test_shared_augmentation_gives_every_clip_of_a_video_its_anchors_crop_and_co
         distinct = len({id(aug) for aug in first})
         assert distinct == (1 if shared else per_video)
         assert first[0] is not second[0]  # each video draws its own
+
 
 def test_twin_difference_loss_rewards_tokens_that_differ_where_the_twin_does():
     roles = clip_roles(dataclasses.replace(PLAIN, disjoint_negatives=1, still_negatives=1))
