@@ -251,10 +251,10 @@ def test_a_twin_shares_the_anchors_augmentation_only_with_twin_masks():
 
 def test_shared_augmentation_gives_every_clip_of_a_video_its_anchors_crop_and_colour():
     twinned = dataclasses.replace(SamplerConfig(), disjoint_negatives=1, still_negatives=1, still_bias=1.0)
+    per_video = len(clip_roles(twinned))
     for shared in (True, False):
         sampler = ClipSampler(None, CFG, dataclasses.replace(twinned, shared_augmentation=shared), 4)
         applied = recorded_augmentations(sampler)
-        per_video = len(clip_roles(twinned))
         for _ in range(2):
             sampler.video_clips(boxed_twin(30, (26, 30, 1, 5)))
         first, second = applied[:per_video], applied[per_video:]
