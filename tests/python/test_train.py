@@ -249,18 +249,20 @@ def test_a_twin_shares_the_anchors_augmentation_only_with_twin_masks():
         assert drawn.twin_masks[still].any() == masks
 
 
-def test_shared_augmentation_gives_every_clip_of_a_video_its_anchors_crop_and_colour():
+def test_shared_augmentation_gives_a_share_of_videos_one_crop_and_colour_for_all_their_clips():
     twinned = dataclasses.replace(SamplerConfig(), disjoint_negatives=1, still_negatives=1, still_bias=1.0)
-    per_video = len(clip_roles(twinned))
-    for shared in (True, False):
-        sampler = ClipSampler(None, CFG, dataclasses.replace(twinned, shared_augmentation=shared), 4)
+    per_video, videos = len(clip_roles(twinned)), 40
+    for chance in (0.0, 0.5, 1.0):
+        sampler = ClipSampler(None, CFG, dataclasses.replace(twinned, shared_augmentation=chance), 4)
         applied = recorded_augmentations(sampler)
-        for _ in range(2):
+        for _ in range(videos):
             sampler.video_clips(boxed_twin(30, (26, 30, 1, 5)))
-        first, second = applied[:per_video], applied[per_video:]
-        distinct = len({id(aug) for aug in first})
-        assert distinct == (1 if shared else per_video)
-        assert first[0] is not second[0]  # each video draws its own
+        per_clip = [applied[v * per_video:(v + 1) * per_video] for v in range(videos)]
+        distinct = [len({id(aug) for aug in clips}) for clips in per_clip]
+        assert set(distinct) <= {1, per_video}  # a video shares one augmentation or draws one per clip
+        shared = distinct.count(1)
+        assert (shared == 0 if chance == 0 else shared == videos if chance == 1 else 10 <= shared <= 30)
+        assert len({id(clips[0]) for clips in per_clip}) == videos  # each video draws its own
 
 
 def test_twin_difference_loss_rewards_tokens_that_differ_where_the_twin_does():

@@ -31,7 +31,7 @@ class SamplerConfig:
     still_offset: float = 0.04       # metres an object must be away from its twin at a clip's last frame
     still_bias: float = 0.75         # chance that a twinned video's anchor region starts where objects differ
     twin_masks: bool = False         # a twin's clip shares the anchor's augmentation, and where they differ is given
-    shared_augmentation: bool = False  # one crop and colour for all clips of a video, as a rollout sees its reference
+    shared_augmentation: float = 0.0  # chance that a video's clips share one crop and colour (a rollout's camera)
     strides: tuple = (1, 2, 3)       # frame stride of a video's clips, drawn per video
     region_clips: int = 3            # anchor region length, in clip starts beyond the first
     crop_scale: tuple = (0.55, 1.0)  # area fraction of the random resized crop
@@ -135,14 +135,21 @@ class ClipSampler:
         grid = self.model_cfg.pool_grid
         no_mask = np.zeros((self.model_cfg.clip_length, grid, grid), np.float32)
         anchor_aug = self.draw_augmentation(frames.shape[1:3], flip)
+        shared = self.draws_shared_augmentation()
         clips, masks = [], []
         for role, idx, twin in zip(clip_roles(self.cfg), indices, from_twin):
-            aligned = role == ANCHOR or self.cfg.shared_augmentation or (twin and self.cfg.twin_masks)
+            aligned = role == ANCHOR or shared or (twin and self.cfg.twin_masks)
             aug = anchor_aug if aligned else self.draw_augmentation(frames.shape[1:3], flip)
             clips.append(self.apply((twin_frames if twin else frames)[idx], aug))
             masks.append(self.twin_mask(frames[idx], twin_frames[idx], aug) if twin and self.cfg.twin_masks
                          else no_mask)
         return VideoClips(clips, from_twin, masks)
+
+    def draws_shared_augmentation(self) -> bool:
+        """Whether this video's clips share its anchor's augmentation. Nothing is drawn at 0 or 1, so those
+        repeat the draws of the runs made before the option was a chance."""
+        p = self.cfg.shared_augmentation
+        return p >= 1 or (p > 0 and bool(self.rng.uniform() < p))
 
     def clip_plan(self, n: int, object_offset: np.ndarray | None = None
                   ) -> tuple[list[np.ndarray], bool, list[bool]]:

@@ -156,9 +156,9 @@ def main() -> None:
     parser.add_argument("--crop-scale", type=float, default=SamplerConfig.crop_scale[0], metavar="LO",
                         help="smallest area fraction of a clip's random resized crop (default %(default)s; the "
                              "largest is 1)")
-    parser.add_argument("--shared-augmentation", action="store_true",
-                        help="all clips of a video share one crop and colour change (default: one per clip), as "
-                             "a rollout shares its reference's camera")
+    parser.add_argument("--shared-augmentation", type=float, nargs="?", const=1.0, default=0.0, metavar="P",
+                        help="with chance P (1 if not given) all clips of a video share one crop and colour "
+                             "change, as a rollout shares its reference's camera (default 0: one per clip)")
     parser.add_argument("--arch", type=parse_arch, action="append", default=[], metavar="FIELD=VALUE",
                         help="change one size of the rarm-tiny architecture, e.g. patch_size=8 (repeatable)")
     parser.add_argument("--seed", type=int, default=0)
@@ -189,6 +189,8 @@ def main() -> None:
         parser.error(f"--crop-scale {args.crop_scale}: must be in (0, 1]")
     if args.twin_weight <= 0 or (args.twin_weight != 1 and not args.still_twins):
         parser.error(f"--twin-weight {args.twin_weight}: must be > 0, and needs --still-twins")
+    if not 0 <= args.shared_augmentation <= 1:
+        parser.error(f"--shared-augmentation {args.shared_augmentation}: must be in [0, 1]")
     if args.twin_difference < 0 or (args.twin_difference and not args.still_twins):
         parser.error(f"--twin-difference {args.twin_difference}: must be >= 0, and needs --still-twins")
     init = checkpoint.load(args.init) if args.init else None
