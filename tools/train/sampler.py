@@ -10,7 +10,8 @@ not, which only a comparator that looks at the objects can tell apart.
 Augmentation: one random resized crop and one colour jitter per clip, the same for all its frames; one
 horizontal flip decision per video, shared by all its clips. With `twin_masks` a twin's clip shares the
 anchor's crop and jitter instead, so that the two differ only where the objects do, and where that is (per frame
-and pool cell) comes with the batch, for the twin-difference objective of train.loss.
+and pool cell) comes with the batch, for the twin-difference objective of train.loss. With `shared_augmentation`
+P, a share P of the videos gives every clip the anchor's crop and jitter.
 """
 from __future__ import annotations
 
