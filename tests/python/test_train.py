@@ -252,7 +252,8 @@ def test_a_twin_shares_the_anchors_augmentation_only_with_twin_masks():
 def test_shared_augmentation_gives_a_share_of_videos_one_crop_and_colour_for_all_their_clips():
     twinned = dataclasses.replace(SamplerConfig(), disjoint_negatives=1, still_negatives=1, still_bias=1.0)
     per_video, videos = len(clip_roles(twinned)), 40
-    for chance in (0.0, 0.5, 1.0):
+    expected_shared = {0.0: (0, 0), 0.5: (10, 30), 1.0: (videos, videos)}  # fewest and most videos that share
+    for chance, (fewest, most) in expected_shared.items():
         sampler = ClipSampler(None, CFG, dataclasses.replace(twinned, shared_augmentation=chance), 4)
         applied = recorded_augmentations(sampler)
         for _ in range(videos):
@@ -260,8 +261,7 @@ def test_shared_augmentation_gives_a_share_of_videos_one_crop_and_colour_for_all
         per_clip = [applied[v * per_video:(v + 1) * per_video] for v in range(videos)]
         distinct = [len({id(aug) for aug in clips}) for clips in per_clip]
         assert set(distinct) <= {1, per_video}  # a video shares one augmentation or draws one per clip
-        shared = distinct.count(1)
-        assert (shared == 0 if chance == 0 else shared == videos if chance == 1 else 10 <= shared <= 30)
+        assert fewest <= distinct.count(1) <= most
         assert len({id(clips[0]) for clips in per_clip}) == videos  # each video draws its own
 
 
