@@ -429,6 +429,25 @@ def test_a_training_run_records_its_settings_and_resumes(tmp_path):
     assert "needs --still-twins" in run_training(tmp_path / "x", data, "--twin-difference", 1).stderr
 
 
+def test_sampling_workers_draw_different_batches(tmp_path):
+    from test_adapt import write_video_folder
+    from train.train import BatchStream
+    data = tmp_path / "videos"
+    write_video_folder(data, 40, [(0, 255, 0), (255, 0, 0), (0, 255, 255)], 5)
+    sources = [load_videos(data, 1)]
+
+    def first_batches(workers):
+        stream = torch.utils.data.DataLoader(BatchStream(sources, [1.0], CFG, SamplerConfig(), 2, 0),
+                                             batch_size=None, num_workers=workers)
+        batches = iter(stream)
+        return [next(batches)[0] for _ in range(2)]
+
+    one, two = first_batches(1), first_batches(2)
+    assert torch.equal(one[0], two[0])  # the first worker draws what the single one does
+    assert not torch.equal(two[0], two[1])  # the second worker draws from its own seed, not a copy
+    assert "--workers 0: must be at least 1" in run_training(tmp_path / "x", data, "--workers", 0).stderr
+
+
 def test_a_run_with_the_twin_difference_loss_logs_it_and_resumes(tmp_path):
     data = tmp_path / "twins"
     entries = []

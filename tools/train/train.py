@@ -22,6 +22,7 @@ import pathlib
 import sys
 import time
 
+import cv2
 import numpy as np
 import torch
 
@@ -53,6 +54,7 @@ class BatchStream(torch.utils.data.IterableDataset):
     def __iter__(self):
         sources, weights, cfg, sampler_cfg, batch_videos, seed = self.args
         worker = torch.utils.data.get_worker_info()
+        cv2.setNumThreads(1)  # parallelism comes from the workers; a pool per worker would oversubscribe the cores
         sampler = ClipSampler(sources, cfg, sampler_cfg, seed + (worker.id if worker else 0), weights)
         while True:
             yield tuple(torch.from_numpy(a) for a in sampler.batch_and_twins(batch_videos))
@@ -163,6 +165,9 @@ def main() -> None:
                         help="change one size of the rarm-tiny architecture, e.g. patch_size=8 (repeatable)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--threads", type=int, default=2)
+    parser.add_argument("--workers", type=int, default=1,
+                        help="processes that sample batches (default 1: on 2 cores the model's step is the slow "
+                             "part; on a GPU it is the sampling, so give it most of the cores)")
     parser.add_argument("--precision", choices=("f32", "bf16", "auto"), default="f32",
                         help="arithmetic of the matrix products: f32 (the shipped model's recipe), or bf16 "
                              "operands with float32 accumulation (faster; see models/README.md for how its "
@@ -189,6 +194,8 @@ def main() -> None:
         parser.error(f"--crop-scale {args.crop_scale}: must be in (0, 1]")
     if args.twin_weight <= 0 or (args.twin_weight != 1 and not args.still_twins):
         parser.error(f"--twin-weight {args.twin_weight}: must be > 0, and needs --still-twins")
+    if args.workers < 1:
+        parser.error(f"--workers {args.workers}: must be at least 1")
     if not 0 <= args.shared_augmentation <= 1:
         parser.error(f"--shared-augmentation {args.shared_augmentation}: must be in [0, 1]")
     if args.twin_difference < 0 or (args.twin_difference and not args.still_twins):
@@ -242,7 +249,7 @@ def main() -> None:
 
     stream = torch.utils.data.DataLoader(BatchStream(sources, weights, cfg, sampler_cfg, args.batch_videos,
                                                      args.seed * 1000 + state["step"]),
-                                         batch_size=None, num_workers=1, prefetch_factor=4)
+                                         batch_size=None, num_workers=args.workers, prefetch_factor=4)
     print(f"{' + '.join(str(len(s)) for s in sources)} videos, {len(roles) * args.batch_videos} clips per "
           f"step, device {device}, products in {products_in}", file=sys.stderr)
 
