@@ -31,13 +31,14 @@ import tarfile
 import cv2
 import numpy as np
 
+from train.videos import frame_files
+
 FORMAT = "rarm-training-pack 1"
-FRAME_SUFFIXES = (".png", ".jpg", ".jpeg")
 RECORD = "unpacked-parts.json"
 
 
 def frame_names(folder: pathlib.Path) -> list[str]:
-    return sorted(p.name for p in folder.iterdir() if p.suffix.lower() in FRAME_SUFFIXES)
+    return [p.name for p in frame_files(folder)]
 
 
 def read_png_stack(folder: pathlib.Path, names: list[str]) -> np.ndarray | None:
@@ -186,7 +187,7 @@ def unpack(parts: list[pathlib.Path], out: pathlib.Path, jobs: int = 1) -> list[
             record_path.write_text(json.dumps(record))
     missing = parts_to_come(record)
     if not missing:
-        check_complete(out)
+        check_every_video_has_frames(out)
     return missing
 
 
@@ -206,7 +207,11 @@ def require_complete(out: pathlib.Path) -> None:
 
 def unpack_members(tar: tarfile.TarFile, members: dict, out: pathlib.Path, path: pathlib.Path, jobs: int) -> None:
     """Writes one part's manifests and frame folders; its videos are decoded and written by `jobs` processes."""
-    read = lambda name: tar.extractfile(members[name]).read()  # noqa: E731
+    def read(name: str) -> bytes:
+        if name not in members:
+            raise ValueError(f"{path}: no member {name}")
+        return tar.extractfile(members[name]).read()
+
     videos = {}
     for name in members:
         if pathlib.PurePosixPath(name).is_absolute() or ".." in pathlib.PurePosixPath(name).parts:
@@ -247,14 +252,17 @@ def write_group(items: list[tuple[pathlib.Path, dict, list[bytes]]]) -> None:
             for name, blob in zip(header["names"], data):
                 (folder / name).write_bytes(blob)
             continue
-        stack = decode(data[0], header["shape"], video if header["codec"] == "difference-to-video" else None)
+        try:
+            stack = decode(data[0], header["shape"], video if header["codec"] == "difference-to-video" else None)
+        except (ValueError, lzma.LZMAError) as e:
+            raise ValueError(f"{folder}: {e}") from None
         video = stack if video is None else video
         for name, frame in zip(header["names"], stack):
             if not cv2.imwrite(str(folder / name), frame):
                 raise IOError(f"{folder / name}: cannot write")
 
 
-def check_complete(out: pathlib.Path) -> None:
+def check_every_video_has_frames(out: pathlib.Path) -> None:
     problems = []
     for manifest_path in sorted(out.glob("*/manifest.json")):
         for entry in json.loads(manifest_path.read_text()):

@@ -115,22 +115,39 @@ def test_parts_of_another_pack_and_foreign_tars_are_refused(datasets, tmp_path):
         unpack([foreign], tmp_path / "other")
 
 
+def rewritten_part(part: pathlib.Path, copy: pathlib.Path, name: str, change) -> pathlib.Path:
+    """A copy of a part with member `name`'s bytes replaced by change(bytes)."""
+    with tarfile.open(part) as src, tarfile.open(copy, "w") as dst:
+        for member in src.getmembers():
+            data = src.extractfile(member).read()
+            if member.name == name:
+                data = change(data)
+                member.size = len(data)
+            dst.addfile(member, io.BytesIO(data))
+    return copy
+
+
 def test_a_frame_name_that_leaves_its_folder_is_refused(datasets, tmp_path):
     sim, _ = datasets
     [part] = pack([sim], tmp_path / "pack", part_bytes=2 ** 20, jobs=1)
-    bad = tmp_path / "bad.tar"
-    with tarfile.open(part) as src, tarfile.open(bad, "w") as dst:
-        for member in src.getmembers():
-            data = src.extractfile(member).read()
-            if member.name == "sim/play/00001/frames.json":
-                header = json.loads(data)
-                header["names"][0] = "../../escaped.png"
-                data = json.dumps(header).encode()
-                member.size = len(data)
-            dst.addfile(member, io.BytesIO(data))
+
+    def escape(data):
+        header = json.loads(data)
+        header["names"][0] = "../../escaped.png"
+        return json.dumps(header).encode()
+
+    bad = rewritten_part(part, tmp_path / "bad.tar", "sim/play/00001/frames.json", escape)
     with pytest.raises(ValueError, match="outside its folder"):
         unpack([bad], tmp_path / "unpacked")
     assert not list(tmp_path.rglob("escaped.png"))
+
+
+def test_damaged_frames_are_named(datasets, tmp_path):
+    sim, _ = datasets
+    [part] = pack([sim], tmp_path / "pack", part_bytes=2 ** 20, jobs=1)
+    cut = rewritten_part(part, tmp_path / "cut.tar", "sim/play/00001/frames.xz", lambda data: data[:len(data) // 2])
+    with pytest.raises(ValueError, match="sim/play/00001: "):
+        unpack([cut], tmp_path / "unpacked")
 
 
 def test_a_video_larger_than_a_part_is_named(datasets, tmp_path):
