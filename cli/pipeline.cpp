@@ -2,6 +2,7 @@
 #include "pipeline.h"
 
 #include <algorithm>
+#include <cmath>
 #include <memory>
 #include <thread>
 
@@ -35,6 +36,19 @@ void add_rollout_options(ArgParser& parser) {
                     "reward mode: binary (the paper), delta, ungated or similarity (default binary)",
                     {"binary", "delta", "ungated", "similarity"});
   parser.add_option("score-every", "K", "score every K-th frame once a full clip exists (default 1)");
+  add_tracking_option(parser);
+}
+
+void add_tracking_option(ArgParser& parser) {
+  parser.add_option("track-pace", "P",
+                    "follow the best match along the reference, for rollouts up to P times the reference's pace "
+                    "(beyond the paper; default 0: off, each scored step's best match on its own)");
+}
+
+double track_pace(const ParsedArgs& args) {
+  const double pace = args.get_double("track-pace").value_or(0.0);
+  if (!(pace >= 0) || !std::isfinite(pace)) throw UsageError("--track-pace must be a finite number >= 0");
+  return pace;
 }
 
 ReferenceSettings reference_settings(const ParsedArgs& args) {
@@ -67,6 +81,7 @@ RolloutSettings rollout_settings(const ParsedArgs& args) {
   settings.path = args.require("rollout");
   settings.options.mode = parse_reward_mode(args.get("mode", "binary"));
   settings.options.score_every = args.get_int("score-every", 1, 1);
+  settings.options.track_pace = track_pace(args);
   return settings;
 }
 

@@ -18,8 +18,12 @@ namespace rarm::cli {
 
 /// --reference, --model, --stride, --window-step, --slack, --slack-unit, --precision, --threads, --quiet.
 void add_reference_options(ArgParser& parser);
-/// --rollout, --mode, --score-every.
+/// --rollout, --mode, --score-every, --track-pace.
 void add_rollout_options(ArgParser& parser);
+/// --track-pace.
+void add_tracking_option(ArgParser& parser);
+/// What --track-pace asks for (default 0). Throws UsageError for a malformed or negative value.
+double track_pace(const ParsedArgs& args);
 
 /// What add_reference_options' options ask for.
 struct ReferenceSettings {

@@ -26,8 +26,21 @@ struct Replay {
   double final_progress = 0;
 };
 
-Replay replay(const std::vector<Step>& steps, const GateCalibration& calibration, RewardMode mode) {
-  ProgressGate gate(calibration.progress_labels, calibration.thresholds, mode);
+// The reward rule a replay follows: one reference's gate calibration, the mode and the tracking window.
+struct Rule {
+  const GateCalibration& calibration;
+  RewardMode mode;
+  int tracking_window;
+};
+
+Rule rule_for(const GateCalibration& calibration, RewardMode mode, const EvalOptions& options) {
+  return {calibration, mode,
+          tracking_window(options.track_pace, options.scoring.score_every, options.scoring.reference.window_step)};
+}
+
+Replay replay(const std::vector<Step>& steps, const Rule& rule) {
+  const GateCalibration& calibration = rule.calibration;
+  ProgressGate gate(calibration.progress_labels, calibration.thresholds, rule.mode, rule.tracking_window);
   Replay r;
   for (const Step& s : steps) {
     Step step;
@@ -56,21 +69,21 @@ struct ScoredSet {
   std::vector<std::vector<Step>> successes, reversed_successes, failures;
 };
 
-Metrics summarise(const ScoredSet& set, const GateCalibration& calibration, RewardMode mode) {
+Metrics summarise(const ScoredSet& set, const Rule& rule) {
   std::vector<double> voc, reversed_voc, progress_voc, success_totals, failure_totals, success_final,
       failure_final;
   for (const auto& steps : set.successes) {
-    const Replay r = replay(steps, calibration, mode);
+    const Replay r = replay(steps, rule);
     voc.push_back(value_order_correlation(r.estimates));
     progress_voc.push_back(value_order_correlation(r.progress));
     success_totals.push_back(r.total_reward);
     success_final.push_back(r.final_progress);
   }
   for (const auto& steps : set.reversed_successes) {
-    reversed_voc.push_back(value_order_correlation(replay(steps, calibration, mode).estimates));
+    reversed_voc.push_back(value_order_correlation(replay(steps, rule).estimates));
   }
   for (const auto& steps : set.failures) {
-    const Replay r = replay(steps, calibration, mode);
+    const Replay r = replay(steps, rule);
     failure_totals.push_back(r.total_reward);
     failure_final.push_back(r.final_progress);
   }
@@ -126,18 +139,17 @@ class TaskEvaluation {
     for (RewardMode mode : options_.modes) {
       ModeResult m;
       m.mode = mode;
-      m.clean = summarise(clean, calibration, mode);
-      for (const auto& [p, scored] : perturbed) {
-        m.perturbed.emplace_back(p, summarise(scored, calibration, mode));
-      }
+      const Rule rule = rule_for(calibration, mode, options_);
+      m.clean = summarise(clean, rule);
+      for (const auto& [p, scored] : perturbed) m.perturbed.emplace_back(p, summarise(scored, rule));
       auto probe = [&](size_t i) {
-        return i < probes.size() ? relative(replay(probes[i], calibration, mode).total_reward,
+        return i < probes.size() ? relative(replay(probes[i], rule).total_reward,
                                             m.clean.success_reward)
                                  : kNaN;
       };
       m.audit = Audit{probe(0), probe(1), probe(2), probe(3)};
       auto curve = [&](const std::string& name, bool success, const std::vector<Step>& steps) {
-        m.curves.push_back({name, success, replay(steps, calibration, mode).cumulative});
+        m.curves.push_back({name, success, replay(steps, rule).cumulative});
       };
       for (size_t i = 0; i < clean.successes.size(); ++i) curve(set.successes[i], true, clean.successes[i]);
       for (size_t i = 0; i < clean.failures.size(); ++i) curve(set.failures[i], false, clean.failures[i]);
@@ -267,7 +279,7 @@ TaskResult rotated_task(const RolloutScorer& scorer, const RolloutSet& set, cons
     for (RewardMode mode : options.modes) {
       ModeResult m;
       m.mode = mode;
-      m.clean = summarise(scored, calibration, mode);
+      m.clean = summarise(scored, rule_for(calibration, mode, options));
       m.audit = Audit{kNaN, kNaN, kNaN, kNaN};
       per_reference[r].modes.push_back(std::move(m));
     }
@@ -282,7 +294,7 @@ TaskResult rotated_task(const RolloutScorer& scorer, const RolloutSet& set, cons
   for (size_t k = 0; k < options.modes.size(); ++k) {
     for (const TaskResult& r : per_reference) result.modes[k].per_reference.push_back(r.modes[k].clean);
     auto curve = [&](const std::string& name, bool success, const std::vector<Step>& steps) {
-      const Replay r = replay(steps, scorer.calibration(0), options.modes[k]);
+      const Replay r = replay(steps, rule_for(scorer.calibration(0), options.modes[k], options));
       result.modes[k].curves.push_back({name, success, r.cumulative});
     };
     for (size_t e = 1; e < episodes.size(); ++e) curve(episodes[e], true, forward[e][0]);

@@ -34,6 +34,9 @@ struct EvalOptions {
   /// all references in one pass. Only for clean rollouts: no perturbations, no audit.
   bool rotate_references = false;
   ScoringOptions scoring;
+  /// SessionOptions::track_pace of every replay (0, the default: off, the paper's rule); the score rows are
+  /// the same either way.
+  double track_pace = 0.0;
   /// Called with (rollouts done, rollouts total).
   ProgressCallback progress;
 };

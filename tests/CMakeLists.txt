@@ -8,6 +8,7 @@ target_include_directories(rarm_testutil PUBLIC ${PROJECT_SOURCE_DIR}/src ${CMAK
 target_link_libraries(rarm_testutil PUBLIC rarm GTest::gtest Eigen3::Eigen nlohmann_json::nlohmann_json)
 target_compile_definitions(rarm_testutil PUBLIC
   RARM_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
+  RARM_SHIPPED_MODEL="${PROJECT_SOURCE_DIR}/models/rarm-tiny.safetensors"
   RARM_TEST_TMP_DIR="${CMAKE_CURRENT_BINARY_DIR}/tmp")
 file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/tmp)
 
@@ -27,6 +28,7 @@ rarm_add_test(test_thread_pool LABEL unit)
 rarm_add_test(test_layers LABEL unit)
 rarm_add_test(test_golden LABEL golden)
 rarm_add_test(test_progress_gate LABEL unit)
+rarm_add_test(test_match_tracking LABEL unit)
 rarm_add_test(test_session LABEL session)
 rarm_add_test(test_video LABEL session)
 

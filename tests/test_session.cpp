@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include "rarm/error.h"
+#include "rarm/progress_gate.h"
 #include "rarm/reference.h"
 #include "rarm/session.h"
 
@@ -304,6 +305,42 @@ TEST_F(SessionTest, ResetStartsANewEpisode) {
   expect_same_steps(push_each(session), first);
 }
 
+// On the shipped model (the random test model matches every clip to the same reference clip), the session's
+// tracked matches are those of a tracking ProgressGate replaying its score rows; they lag behind the rows'
+// best matches, since the rollout moves two reference clips between scored steps and the tracker one; reset
+// starts the tracking over.
+TEST(SessionTracking, SessionReplaysItsRowsThroughATrackingGate) {
+  const auto reference = Reference::from_frames(Model::load(RARM_SHIPPED_MODEL), views(moving_square(16)));
+  const std::vector<std::vector<uint8_t>> rollout = moving_square(20, 3);
+  SessionOptions options;
+  options.keep_scores = true;
+  options.score_every = 2;
+  options.track_pace = 0.5;
+  RewardSession session(reference, options);
+  auto push_rollout = [&] {
+    std::vector<Step> steps;
+    for (const FrameView& f : views(rollout)) steps.push_back(session.push(f));
+    return steps;
+  };
+  const std::vector<Step> steps = push_rollout();
+  ASSERT_EQ(tracking_window(options.track_pace, 2, 1), 1);
+  ProgressGate tracked(reference->progress_labels(), reference->thresholds(), RewardMode::kBinary, 1);
+  ProgressGate untracked(reference->progress_labels(), reference->thresholds(), RewardMode::kBinary);
+  int lagging = 0;
+  for (const Step& s : steps) {
+    if (!s.scored) continue;
+    Step expected, plain;
+    tracked.score(s.scores.data(), expected);
+    untracked.score(s.scores.data(), plain);
+    EXPECT_EQ(s.matched_clip, expected.matched_clip) << "frame " << s.frame_index;
+    EXPECT_EQ(s.progress, expected.progress) << "frame " << s.frame_index;
+    lagging += s.matched_clip < plain.matched_clip;
+  }
+  EXPECT_GT(lagging, 0);
+  session.reset();
+  expect_same_steps(push_rollout(), steps);
+}
+
 TEST_F(SessionTest, BadOptionsAreRejected) {
   SessionOptions options;
   options.score_every = 0;
@@ -315,6 +352,9 @@ TEST_F(SessionTest, BadOptionsAreRejected) {
   ref_options.window_step = 1;
   ref_options.slack = -1.0;
   EXPECT_THROW(Reference::from_frames(model_, views(reference_frames_), ref_options), Error);
+  options.score_every = 1;
+  options.track_pace = -1;
+  EXPECT_THROW(RewardSession(reference_, options), Error);
 }
 
 }  // namespace

@@ -20,7 +20,9 @@ Steps (all outputs under runs/reward-quality/, the page and its plots under docs
      to show how much the numbers depend on which episodes the set holds;
   8. `rarm eval --rotate-references` of the same comparators on both splits: each successful episode of a
      task in turn is the reference, so a task's metrics are means over 11 references, not one draw;
-  9. the page.
+  9. `rarm eval --track-pace` (match tracking, beyond the paper) of the shipped model and the pixel baseline:
+     the test split with its given references, and both splits with every reference in turn;
+ 10. the page.
 Every comparator runs through the same gate: the learned ones with the shipped model's default slack, the
 pixel baseline with the slack the same rule chose for it (both in spread units).
 """
@@ -196,6 +198,29 @@ def rotated_section(name: str, comparators: list[str], test_mean, validation_mea
     return lines
 
 
+def tracking_section(name: str, comparators: list[str], pace: float, untracked: dict, tracked: dict) -> list[str]:
+    """The paper's rule beside match tracking at `pace`: for each set of references (a label and its mean
+    function, comparator × mode → metrics), binary and ungated, each cell paper / tracked."""
+    lines = ["", f"## Match tracking (beyond the paper): `--track-pace {pace:g}`", "",
+             "The paper takes each scored step's best match on its own. With `--track-pace P` (`RewardSession(..., "
+             "track_pace=P)`), the match is instead where the best path through the episode's score rows ends, among "
+             "the paths that move at most as far between scored steps as a rollout at P times the reference's pace, "
+             "forwards or backwards. The score rows are the same; only the choice of the match changes. Each cell is "
+             "paper / tracked, mean over the four tasks.", "",
+             "| references | reward | comparator | " + " | ".join(f"{h} (paper / tracked)" for _, h in SPLIT_KEYS)
+             + " |", "|---|---|---|" + "---|" * len(SPLIT_KEYS)]
+    for label in tracked:
+        for mode in ("binary", "ungated"):
+            for c in comparators:
+                before, after = untracked[label](c, mode), tracked[label](c, mode)
+                lines.append(f"| {label} | {mode} | {c} | " + " | ".join(
+                    f"{fmt(before.get(k))} / {fmt(after.get(k))}" for k, _ in SPLIT_KEYS) + " |")
+    for label, means in tracked.items():
+        lines += ["", f"`{name}` tracked (binary), {label}:"]
+        lines += verdict(means(name, "binary"), means("pixels", "binary"))
+    return lines
+
+
 def reference_spread(name: str, rows: list[dict], split: str) -> list[str]:
     """How much one reference draw moves `name`'s binary metrics: per task the range over its references, and
     the standard deviation of a four-task mean with one reference drawn per task."""
@@ -235,6 +260,7 @@ def main() -> None:
     parser.add_argument("--perturb-score-every", type=int, default=10,
                         help="scored step spacing of the perturbation runs (7 perturbations: kept cheaper)")
     parser.add_argument("--window-step", type=int, default=4)
+    parser.add_argument("--track-pace", type=float, default=2.0, help="pace of the match-tracking runs (step 9)")
     parser.add_argument("--no-perturb", action="store_true", help="skip the perturbation runs")
     parser.add_argument("--threads", type=int, default=2)
     parser.add_argument("--skip-done", action="store_true", help="reuse outputs of an interrupted run")
@@ -317,11 +343,22 @@ def main() -> None:
             run([rarm, "eval", "--benchmark", path, *compared, "--modes", "binary,ungated", "--no-audit",
                  "--rotate-references", "--json", rotated[split], *clean_every, *common])
 
+    tracked = {"test": work / "tracked-test.json"}
+    tracked.update({f"rotated-{split}": work / f"tracked-rotated-{split}.json" for split in rotated})
+    tracking = ["--model", model, "--baselines", "pixels", "--pixel-slack", pixel_slack, "--modes", "binary,ungated",
+                "--no-audit", "--track-pace", args.track_pace]
+    for key, out in tracked.items():
+        if not (args.skip_done and out.exists()):
+            path = validation_manifest if key.endswith("validation") else manifest
+            rotate = ["--rotate-references"] if key.startswith("rotated") else []
+            run([rarm, "eval", "--benchmark", path, *tracking, *rotate, "--json", out, *clean_every, *common])
+
     write_page(json.loads(clean.read_text())["tasks"], adapted_results,
                [] if args.no_perturb else json.loads(perturbed.read_text())["tasks"], name, slack, unit,
                pixel_slack, args, work, docs, json.loads(by_mode.read_text()),
                json.loads(validation.read_text())["tasks"],
-               {split: json.loads(path.read_text())["tasks"] for split, path in rotated.items()})
+               {split: json.loads(path.read_text())["tasks"] for split, path in rotated.items()},
+               {key: json.loads(path.read_text())["tasks"] for key, path in tracked.items()})
 
 
 def score_rollouts(rarm: pathlib.Path, model: pathlib.Path, manifest: pathlib.Path, out: pathlib.Path,
@@ -393,7 +430,8 @@ def choose_pixel_slack(rarm: pathlib.Path, sim: pathlib.Path, model: pathlib.Pat
 
 def write_page(clean: list[dict], adapted: list[dict], perturbed: list[dict], name: str, slack: float, unit: str,
                pixel_slack: float, args, work: pathlib.Path, docs: pathlib.Path,
-               by_mode: list[dict], validation: list[dict], rotated: dict[str, list[dict]]) -> None:
+               by_mode: list[dict], validation: list[dict], rotated: dict[str, list[dict]],
+               tracked: dict[str, list[dict]]) -> None:
     tasks = [r["task"] for r in clean if r["task"] != "mean" and r["comparator"] == name]
     comparators = list(dict.fromkeys(r["comparator"] for r in clean))
     order = [c for c in comparators if c == "pixels"] + [c for c in comparators if c.endswith("untrained")] + [name]
@@ -452,6 +490,12 @@ def write_page(clean: list[dict], adapted: list[dict], perturbed: list[dict], na
                              means_on(validation))
     for split in ("test", "validation"):
         lines += reference_spread(name, rotated[split], split)
+    labels = {"test": "test, given reference", "rotated-test": "test, every reference",
+              "rotated-validation": "validation, every reference"}
+    lines += tracking_section(name, ["pixels", name], args.track_pace,
+                              {labels["test"]: mean_of, labels["rotated-test"]: means_on(rotated["test"]),
+                               labels["rotated-validation"]: means_on(rotated["validation"])},
+                              {labels[key]: means_on(results) for key, results in tracked.items()})
     lines += ["", "## Reward-hacking probes (binary; reward relative to the mean success reward)", "",
               "| task | comparator | frozen ↓ | shuffled ↓ | reversed reference ↓ | other task ↓ |", "|---|---|---|---|---|---|"]
     for r in everything:

@@ -29,6 +29,13 @@ struct SessionOptions {
   /// Score every k-th frame once a full clip exists (the paper scores real-robot rollouts every 4 steps).
   int score_every = 1;
   RewardMode mode = RewardMode::kBinary;
+  /// Beyond the paper, off (0) by default. model.md §3 takes each scored step's best match j* on its own, so
+  /// one noisy row can send j* anywhere along the reference. With a pace P > 0, j* is instead where the best
+  /// path through the episode's score rows ends (the path's score: the sum of its clips' scores), among the
+  /// paths that move at most as far between scored steps as a rollout at P times the reference's pace does,
+  /// forwards or backwards (so a rollout played backwards is followed backwards). The gate, progress and
+  /// rewards then work on that j* as before.
+  double track_pace = 0.0;
   /// Fill `Step::scores` with the whole score row g(c_t, r_·) at every scored step.
   bool keep_scores = false;
   /// Threads of the session's own pool (ignored when `pool` is set).
@@ -43,7 +50,7 @@ struct Step {
   bool scored = false;      ///< a full clip existed and this frame was due for scoring
   float reward = 0.0f;
   float progress = 0.0f;    ///< p_t after this frame
-  int matched_clip = -1;    ///< j* (scored steps only)
+  int matched_clip = -1;    ///< j* (scored steps only): the row's best match, or the tracked one
   float match_score = std::numeric_limits<float>::quiet_NaN();  ///< g(c_t, r_{j*})
   float threshold = std::numeric_limits<float>::quiet_NaN();    ///< δ_{j*}
   bool confident = false;   ///< match_score ≥ threshold (always true in kUngated)

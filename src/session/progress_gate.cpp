@@ -70,12 +70,27 @@ GateCalibration calibrate_gate(const std::vector<float>& self_scores, int clip_c
   return c;
 }
 
+int tracking_window(double track_pace, int score_every, int window_step) {
+  RARM_CHECK(std::isfinite(track_pace) && track_pace >= 0, ErrorCode::kArgument,
+             "track_pace must be finite and >= 0, got ", track_pace);
+  RARM_CHECK(score_every >= 1 && window_step >= 1, ErrorCode::kArgument,
+             "tracking_window needs score_every and window_step >= 1, got ", score_every, " and ", window_step);
+  // A window as wide as the reference reaches every clip; the bound only keeps huge paces inside an int.
+  return static_cast<int>(std::min(std::ceil(track_pace * score_every / window_step), 1e6));
+}
+
 ProgressGate::ProgressGate(std::vector<float> progress_labels, std::vector<float> thresholds,
-                           RewardMode mode)
-    : labels_(std::move(progress_labels)), thresholds_(std::move(thresholds)), mode_(mode) {
+                           RewardMode mode, int tracking_window)
+    : labels_(std::move(progress_labels)), thresholds_(std::move(thresholds)), mode_(mode),
+      window_(tracking_window) {
   RARM_CHECK(!labels_.empty() && labels_.size() == thresholds_.size(), ErrorCode::kArgument,
              "ProgressGate needs one threshold per progress label, got ", labels_.size(), " labels and ",
              thresholds_.size(), " thresholds");
+  RARM_CHECK(window_ >= 0, ErrorCode::kArgument, "ProgressGate's tracking window must be >= 0, got ", window_);
+  if (window_ > 0) {
+    path_score_.resize(labels_.size());
+    reachable_.resize(labels_.size());
+  }
 }
 
 void ProgressGate::skip(Step& step) const {
@@ -84,13 +99,38 @@ void ProgressGate::skip(Step& step) const {
   step.progress = progress_;
 }
 
+int ProgressGate::track(const float* row) {
+  const int m = clip_count();
+  if (tracked_) {
+    // The best path that can reach clip j comes from within the window around it.
+    for (int j = 0; j < m; ++j) {
+      const auto first = path_score_.begin() + std::max(0, j - window_);
+      reachable_[j] = *std::max_element(first, path_score_.begin() + std::min(m, j + window_ + 1));
+    }
+  } else {
+    std::fill(reachable_.begin(), reachable_.end(), 0.0);  // the first scored step may start anywhere
+  }
+  int best = 0;
+  for (int j = 0; j < m; ++j) {
+    path_score_[j] = reachable_[j] + row[j];
+    if (path_score_[j] > path_score_[best]) best = j;  // strict: ties keep the lowest j
+  }
+  const double top = path_score_[best];
+  for (double& score : path_score_) score -= top;
+  tracked_ = true;
+  return best;
+}
+
 void ProgressGate::score(const float* row, Step& step) {
   int best = 0;
   for (int j = 0; j < clip_count(); ++j) {
     RARM_CHECK(!std::isnan(row[j]), ErrorCode::kArgument, "score of reference clip ", j,
                " is NaN (does the checkpoint hold NaN or Inf weights?)");
+    RARM_CHECK(window_ == 0 || std::isfinite(row[j]), ErrorCode::kArgument, "score of reference clip ", j,
+               " is ", row[j], ", which match tracking cannot add up");
     if (row[j] > row[best]) best = j;  // strict: ties keep the lowest j
   }
+  if (window_ > 0) best = track(row);
   step.scored = true;
   step.matched_clip = best;
   step.match_score = row[best];

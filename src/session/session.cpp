@@ -38,7 +38,8 @@ struct RewardSession::State {
   State(std::shared_ptr<const Reference> ref, const SessionOptions& opts)
       : reference(std::move(ref)),
         options(opts),
-        gate(reference->progress_labels(), reference->thresholds(), opts.mode),
+        gate(reference->progress_labels(), reference->thresholds(), opts.mode,
+             tracking_window(opts.track_pace, opts.score_every, reference->impl().window_step)),
         kept(static_cast<size_t>(span() + 1)),
         pixels(3 * static_cast<size_t>(config().image_size) * config().image_size) {
     for (const ReferenceClip& r : this->ref().clips) refs.push_back(&r);

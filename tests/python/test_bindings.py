@@ -358,6 +358,16 @@ def test_reward_modes(reference, rollout):
     assert error.value.code == "argument"
 
 
+def test_track_pace_reaches_the_session(reference, rollout):
+    # The tracking itself is tested on hand-made rows in C++ (test_match_tracking); here: the option arrives.
+    # A window as wide as the reference reaches every clip, so it gives the untracked steps.
+    session = rarm.RewardSession(reference, track_pace=1e6, keep_scores=True)
+    assert (session.track_pace, rarm.RewardSession(reference).track_pace) == (1e6, 0.0)
+    assert_same_steps(session.push_all(rollout), rarm.RewardSession(reference, keep_scores=True).push_all(rollout))
+    with pytest.raises(rarm.Error, match="track_pace"):
+        rarm.RewardSession(reference, track_pace=-1.0)
+
+
 def test_score_every(reference, rollout):
     session = rarm.RewardSession(reference, score_every=3)
     scored = [s.frame_index for s in session.push_all(rollout) if s.scored]

@@ -1,7 +1,8 @@
 # SPDX-License-Identifier: Apache-2.0
 """tools/reward_quality.py's tables: rewards by failure mode, test split beside validation split, all references
-beside the given one (hand-made rows)."""
-from reward_quality import failure_mode_table, reference_spread, rotated_section, validation_section
+beside the given one, match tracking beside the paper's rule (hand-made rows)."""
+from reward_quality import (failure_mode_table, reference_spread, rotated_section, tracking_section,
+                            validation_section)
 
 
 def row(task, role, reward, mode="none", policy="success", progress=1.0):
@@ -84,3 +85,22 @@ def test_reference_spread_gives_ranges_and_the_spread_of_a_one_reference_mean():
     # Task a's references are 0.2 apart from their mean, b's agree: sd of the two-task mean = 0.2 / 2.
     summary = lines[-1]
     assert "0.10 (voc), 0.00 (reversed voc), 0.10 (failure success ratio), — (auc)." in summary
+
+
+def test_tracking_section_sets_the_tracked_means_beside_the_papers():
+    def means(voc, ratio):
+        return {"voc": voc, "reversed_voc": -0.5, "progress_voc": 0.9, "failure_success_ratio": ratio, "auc": 0.6}
+
+    paper = {"model": means(0.56, 0.84), "pixels": means(0.20, 1.25)}
+    tracked = {"model": means(0.68, 0.81), "pixels": means(0.30, 0.95)}
+    lines = tracking_section("model", ["pixels", "model"], 2.0,
+                             {"validation, every reference": lambda c, mode: paper[c]},
+                             {"validation, every reference": lambda c, mode: tracked[c]})
+    assert "## Match tracking (beyond the paper): `--track-pace 2`" in lines
+    assert ("| validation, every reference | binary | model | 0.56 / 0.68 | -0.50 / -0.50 | 0.84 / 0.81 | "
+            "0.60 / 0.60 |") in lines
+    assert ("| validation, every reference | ungated | pixels | 0.20 / 0.30 | -0.50 / -0.50 | 1.25 / 0.95 | "
+            "0.60 / 0.60 |") in lines
+    # The verdict is the tracked model's against the tracked pixel baseline.
+    assert "- voc 0.68 (target >= 0.8): missed" in lines
+    assert "- beats the pixel baseline on 2 of 4 mean metrics (voc, failure_success_ratio)" in lines
