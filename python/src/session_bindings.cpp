@@ -7,6 +7,7 @@
 #include <atomic>
 #include <memory>
 #include <set>
+#include <sstream>
 #include <string>
 #include <utility>
 #include <vector>
@@ -206,8 +207,10 @@ void bind_session(py::module_& module) {
       .def_property_readonly("keep_scores", [](const PySession& s) { return options_of(s).keep_scores; })
       .def_property_readonly("threads", [](const PySession& s) { return options_of(s).n_threads; })
       .def("__repr__", [](const PySession& s) {  // options only: the state may be changing in another thread
-        return std::string("rarm.RewardSession(mode=") + reward_mode_name(options_of(s).mode) +
-               ", score_every=" + std::to_string(options_of(s).score_every) + ")";
+        std::ostringstream text;
+        text << "rarm.RewardSession(mode=" << reward_mode_name(options_of(s).mode)
+             << ", score_every=" << options_of(s).score_every << ", track_pace=" << options_of(s).track_pace << ")";
+        return text.str();
       });
 }
 

@@ -363,6 +363,8 @@ def test_track_pace_reaches_the_session(reference, rollout):
     # A window as wide as the reference reaches every clip, so it gives the untracked steps.
     session = rarm.RewardSession(reference, track_pace=1e6, keep_scores=True)
     assert (session.track_pace, rarm.RewardSession(reference).track_pace) == (1e6, 0.0)
+    assert repr(rarm.RewardSession(reference, track_pace=2.0)) == \
+        "rarm.RewardSession(mode=binary, score_every=1, track_pace=2)"
     assert_same_steps(session.push_all(rollout), rarm.RewardSession(reference, keep_scores=True).push_all(rollout))
     with pytest.raises(rarm.Error, match="track_pace"):
         rarm.RewardSession(reference, track_pace=-1.0)
