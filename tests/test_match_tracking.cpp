@@ -53,9 +53,12 @@ TEST(MatchTracking, OneOutlierRowIsNotFollowed) {
   EXPECT_FLOAT_EQ(tracked.progress(), 4.0f / 7);
 }
 
+// Each row's best clip is one below the last, which still scores half as much: a path that may only move
+// forwards would stay behind at the last clip.
 TEST(MatchTracking, FollowsARolloutBackwards) {
   ProgressGate gate = make_gate(kTracking);
-  EXPECT_EQ(matches(gate, {row(6), row(5), row(4), row(3), row(2)}), (std::vector<int>{6, 5, 4, 3, 2}));
+  EXPECT_EQ(matches(gate, {row(6), row(5, 6, 0.5f), row(4, 5, 0.5f), row(3, 4, 0.5f), row(2, 3, 0.5f)}),
+            (std::vector<int>{6, 5, 4, 3, 2}));
 }
 
 TEST(MatchTracking, AWindowAsWideAsTheReferenceIsTheRowsBest) {
