@@ -334,6 +334,10 @@ void check_rotation(const std::vector<RolloutSet>& sets, const EvalOptions& opti
 std::vector<TaskResult> evaluate(const std::vector<Comparator>& comparators,
                                  const std::vector<RolloutSet>& sets, const EvalOptions& options) {
   if (options.rotate_references) check_rotation(sets, options);
+  // A bad pace is rejected here, before any rollout is scored, not at the first replay.
+  if (options.track_pace != 0) {
+    tracking_window(options.track_pace, options.scoring.score_every, options.scoring.reference.window_step);
+  }
   int64_t total = 0, done = 0;
   const int64_t conditions = 1 + static_cast<int64_t>(options.perturbations.size());
   for (const RolloutSet& s : sets) {

@@ -44,13 +44,19 @@ def oracle(manifest: pathlib.Path, rotate: bool, span: int, score_every: int, wi
     data = json.loads(manifest.read_text())
     progress = {}
     for e in data["episodes"]:
-        progress[e["video"]] = json.loads((manifest.parent / e["sidecar"]).read_text())["progress"]
+        sidecar = manifest.parent / e["sidecar"]
+        curve = json.loads(sidecar.read_text()).get("progress")
+        if not curve:
+            raise ValueError(f"{sidecar} has no per-frame 'progress' (is it a rarm-sim benchmark sidecar?)")
+        progress[e["video"]] = curve
     tasks, by_mode = {}, {}
     for task in dict.fromkeys(e["task"] for e in data["episodes"]):
         episodes = [e for e in data["episodes"] if e["task"] == task]
         successful = [e for e in episodes if e["role"] in ("reference", "success")]
         failures = [e for e in episodes if e["role"] == "failure"]
         references = successful if rotate else [e for e in successful if e["role"] == "reference"]
+        if len(successful) < 2 or not failures or not references:
+            raise ValueError(f"{manifest}: task {task} needs a reference, a success and a failure")
         ratios = []
         for ref in references:
             def reward(e):
@@ -79,8 +85,11 @@ def main() -> None:
     args = parser.parse_args()
     if min(args.stride, args.clip_length, args.score_every, args.window_step) < 1:
         sys.exit("--stride, --clip-length, --score-every and --window-step must be >= 1")
-    result = oracle(args.benchmark, args.rotate_references, (args.clip_length - 1) * args.stride,
-                    args.score_every, args.window_step)
+    try:
+        result = oracle(args.benchmark, args.rotate_references, (args.clip_length - 1) * args.stride,
+                        args.score_every, args.window_step)
+    except (OSError, ValueError, KeyError) as e:
+        sys.exit(f"progress_oracle: {e}")
     print("| task | failure/success (binary, task-progress oracle) |\n|---|---|")
     for task, ratio in result["failure_success_ratio"].items():
         print(f"| {task} | {ratio:.2f} |")

@@ -45,10 +45,10 @@ int tracking_window(double track_pace, int score_every, int window_step);
 
 class ProgressGate {
  public:
-  /// One progress label π_j and one threshold δ_j per reference clip; `tracking_window` from
-  /// tracking_window() (default 0: off, the paper's rule).
+  /// One progress label π_j and one threshold δ_j per reference clip; `window` from tracking_window()
+  /// (default 0: off, the paper's rule).
   ProgressGate(std::vector<float> progress_labels, std::vector<float> thresholds, RewardMode mode,
-               int tracking_window = 0);
+               int window = 0);
 
   /// Fills the scored fields of `step` (scored, matched clip, score, threshold, confident, reward,
   /// progress) from the row g(c_t, r_j), j = 0…M−1, and advances the progress. The matched clip is the

@@ -80,9 +80,8 @@ int tracking_window(double track_pace, int score_every, int window_step) {
 }
 
 ProgressGate::ProgressGate(std::vector<float> progress_labels, std::vector<float> thresholds,
-                           RewardMode mode, int tracking_window)
-    : labels_(std::move(progress_labels)), thresholds_(std::move(thresholds)), mode_(mode),
-      window_(tracking_window) {
+                           RewardMode mode, int window)
+    : labels_(std::move(progress_labels)), thresholds_(std::move(thresholds)), mode_(mode), window_(window) {
   RARM_CHECK(!labels_.empty() && labels_.size() == thresholds_.size(), ErrorCode::kArgument,
              "ProgressGate needs one threshold per progress label, got ", labels_.size(), " labels and ",
              thresholds_.size(), " thresholds");

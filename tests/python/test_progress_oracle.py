@@ -43,3 +43,17 @@ def test_ratio_per_task_and_failure_mode(tmp_path):
         assert result["failure_success_ratio"]["a"] == pytest.approx((4 + 0) / 2 / 9)
         assert result["mean"] == pytest.approx(2 / 9)
         assert result["failure_modes"] == pytest.approx({"stall": 4 / 9, "idle": 0.0})
+
+
+def test_a_task_without_a_failure_or_a_sidecar_progress_is_an_error(tmp_path):
+    (tmp_path / "ref.json").write_text(json.dumps({"progress": LINEAR}))
+    (tmp_path / "bare.json").write_text(json.dumps({"steps": 10}))
+    episodes = [{"task": "a", "role": "reference", "video": "ref.mp4", "sidecar": "ref.json"},
+                {"task": "a", "role": "success", "video": "s.mp4", "sidecar": "ref.json"}]
+    (tmp_path / "manifest.json").write_text(json.dumps({"episodes": episodes}))
+    with pytest.raises(ValueError, match="task a needs a reference, a success and a failure"):
+        oracle(tmp_path / "manifest.json", False, span=1, score_every=1, window_step=1)
+    episodes.append({"task": "a", "role": "failure", "video": "f.mp4", "sidecar": "bare.json"})
+    (tmp_path / "manifest.json").write_text(json.dumps({"episodes": episodes}))
+    with pytest.raises(ValueError, match="bare.json has no per-frame 'progress'"):
+        oracle(tmp_path / "manifest.json", False, span=1, score_every=1, window_step=1)
