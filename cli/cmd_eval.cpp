@@ -109,7 +109,7 @@ int run_eval(const std::vector<std::string>& argv) {
                   "a task's metrics are the means over its references (clean rollouts only: needs --no-audit, "
                   "no --perturb)");
   parser.add_option("score-every", "K", "score every K-th frame (default 1)");
-  add_tracking_option(parser);
+  add_matching_options(parser);
   parser.add_option("out", "REPORT.md", "write the markdown tables here (they are printed either way)");
   parser.add_option("json", "REPORT.json", "write the results as JSON");
   parser.add_option("plots", "DIR",
@@ -141,6 +141,7 @@ int run_eval(const std::vector<std::string>& argv) {
   options.scoring.reference = reference_options(args);
   options.scoring.score_every = args.get_int("score-every", 1, 1);
   options.track_pace = track_pace(args);
+  options.match_colour = args.has("match-colour");
   options.scoring.n_threads = thread_count(args);
   const auto model = load_model(args.get("model"), precision(args));
   const std::optional<double> pixel_slack = args.get_double("pixel-slack");

@@ -36,13 +36,16 @@ void add_rollout_options(ArgParser& parser) {
                     "reward mode: binary (the paper), delta, ungated or similarity (default binary)",
                     {"binary", "delta", "ungated", "similarity"});
   parser.add_option("score-every", "K", "score every K-th frame once a full clip exists (default 1)");
-  add_tracking_option(parser);
+  add_matching_options(parser);
 }
 
-void add_tracking_option(ArgParser& parser) {
+void add_matching_options(ArgParser& parser) {
   parser.add_option("track-pace", "P",
                     "follow the best match along the reference, for rollouts up to P times the reference's pace "
                     "(beyond the paper; default 0: off, each scored step's best match on its own)");
+  parser.add_flag("match-colour",
+                  "colour-match each rollout to the reference: the per-channel gain and offset that give its first "
+                  "frame the reference's first frame's colour statistics (beyond the paper; default off)");
 }
 
 double track_pace(const ParsedArgs& args) {
@@ -82,6 +85,7 @@ RolloutSettings rollout_settings(const ParsedArgs& args) {
   settings.options.mode = parse_reward_mode(args.get("mode", "binary"));
   settings.options.score_every = args.get_int("score-every", 1, 1);
   settings.options.track_pace = track_pace(args);
+  settings.options.match_colour = args.has("match-colour");
   return settings;
 }
 

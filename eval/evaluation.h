@@ -37,6 +37,10 @@ struct EvalOptions {
   /// SessionOptions::track_pace of every replay (0, the default: off, the paper's rule); the score rows are
   /// the same either way.
   double track_pace = 0.0;
+  /// Colour-match every rollout to each reference before any comparator scores it, as
+  /// SessionOptions::match_colour does (colour_matched_comparator.h). With several references (rotation)
+  /// each rollout is then scored once per reference.
+  bool match_colour = false;
   /// Called with (rollouts done, rollouts total).
   ProgressCallback progress;
 };

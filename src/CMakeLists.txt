@@ -49,6 +49,7 @@ add_library(rarm
   model/synthetic_checkpoint.cpp
   io/video.cpp
   session/progress_gate.cpp
+  session/colour_match.cpp
   session/reference.cpp
   session/session.cpp
 )

@@ -79,7 +79,8 @@ struct Allocations {
   long on_workers = 0;      // by the pool's workers, from the session's start to its end
 };
 
-Allocations count_while_stepping(Precision precision, int threads, int score_every) {
+// With `match_colour`, the session is reset half way, so that a new first frame sets a new colour match.
+Allocations count_while_stepping(Precision precision, int threads, int score_every, bool match_colour = false) {
   t_is_test_thread = true;
   LoadOptions load;
   load.precision = precision;
@@ -92,6 +93,7 @@ Allocations count_while_stepping(Precision precision, int threads, int score_eve
   SessionOptions options;
   options.n_threads = threads;
   options.score_every = score_every;
+  options.match_colour = match_colour;
   Allocations counted;
   const long workers_before = g_worker_allocations.load();
   {
@@ -99,7 +101,10 @@ Allocations count_while_stepping(Precision precision, int threads, int score_eve
     for (int t = 0; t < 20; ++t) session.push(views[t]);  // warm-up: every buffer reaches its size
     const long before = g_allocations.load();
     int scored = 0;
-    for (int t = 20; t < 40; ++t) scored += session.push(views[t]).scored;
+    for (int t = 20; t < 40; ++t) {
+      if (match_colour && t == 30) session.reset();
+      scored += session.push(views[t]).scored;
+    }
     counted.while_stepping = g_allocations.load() - before;
     EXPECT_GT(scored, 0);
   }
@@ -123,6 +128,11 @@ TEST(NoAllocation, PushAllocatesNothingAfterWarmUp) {
   EXPECT_EQ(allocations_while_stepping(Precision::kF32, 1, 1), 0);
   EXPECT_EQ(allocations_while_stepping(Precision::kF32, 2, 1), 0);
   EXPECT_EQ(allocations_while_stepping(Precision::kF32, 2, 3), 0);
+}
+
+TEST(NoAllocation, ColourMatchedPushAllocatesNothingAfterWarmUp) {
+  EXPECT_EQ(count_while_stepping(Precision::kF32, 1, 1, true).while_stepping, 0);
+  EXPECT_EQ(count_while_stepping(Precision::kF32, 2, 3, true).while_stepping, 0);
 }
 
 TEST(NoAllocation, PoolWorkersNeverAllocate) {

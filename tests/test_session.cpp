@@ -305,6 +305,114 @@ TEST_F(SessionTest, ResetStartsANewEpisode) {
   expect_same_steps(push_each(session), first);
 }
 
+// The frames under other light: red 20 lower, green 30 higher, blue doubled about 50 (b → 2b − 50). Their
+// colour match to frames lit as before undoes it exactly (no level saturates).
+std::vector<std::vector<uint8_t>> relit(std::vector<std::vector<uint8_t>> frames) {
+  for (auto& rgb : frames) {
+    for (size_t i = 0; i < rgb.size(); i += 3) {
+      rgb[i] = static_cast<uint8_t>(rgb[i] - 20);
+      rgb[i + 1] = static_cast<uint8_t>(rgb[i + 1] + 30);
+      rgb[i + 2] = static_cast<uint8_t>(2 * rgb[i + 2] - 50);
+    }
+  }
+  return frames;
+}
+
+// The reference replayed under other light: matched, it scores as the reference itself does, whichever way
+// it is pushed; unmatched, it does not. A reset lets the next episode's first frame set a new match.
+TEST_F(SessionTest, ColourMatchingUndoesAChangeOfLight) {
+  SessionOptions plain;
+  plain.keep_scores = true;
+  SessionOptions matching = plain;
+  matching.match_colour = true;
+  const auto lit = relit(reference_frames_);
+  RewardSession clean(reference_, plain), unmatched(reference_, plain), matched(reference_, matching);
+  std::vector<Step> expected, without, with;
+  for (size_t t = 0; t < lit.size(); ++t) {
+    expected.push_back(clean.push(views(reference_frames_)[t]));
+    without.push_back(unmatched.push(views(lit)[t]));
+    with.push_back(matched.push(views(lit)[t]));
+  }
+  expect_same_steps(with, expected);
+  size_t differing = 0;
+  for (size_t t = 0; t < expected.size(); ++t) differing += without[t].scores != expected[t].scores;
+  EXPECT_GT(differing, 0u) << "the change of light does not change the unmatched scores";
+
+  RewardSession all(reference_, matching);
+  expect_same_steps(all.push_all(views(lit)), expected);
+
+  RewardSession batch_matched(reference_, matching), batch_plain(reference_, plain);
+  ThreadPool pool(1);
+  std::vector<Step> from_matched, from_plain;
+  for (size_t t = 0; t < lit.size(); ++t) {
+    const auto steps = RewardSession::push_batch({&batch_matched, &batch_plain},
+                                                 {views(lit)[t], views(reference_frames_)[t]}, pool);
+    from_matched.push_back(steps[0]);
+    from_plain.push_back(steps[1]);
+  }
+  expect_same_steps(from_matched, expected);
+  expect_same_steps(from_plain, expected);
+
+  matched.reset();
+  std::vector<Step> next_episode;
+  for (const FrameView& f : views(reference_frames_)) next_episode.push_back(matched.push(f));
+  expect_same_steps(next_episode, expected);
+}
+
+TEST_F(SessionTest, ColourMatchingNamesAFlatFirstFrameAndRefusesEncodedFrames) {
+  SessionOptions plain;
+  plain.keep_scores = true;
+  SessionOptions matching = plain;
+  matching.match_colour = true;
+  const std::vector<uint8_t> grey(48 * 40 * 3, 128);
+  const FrameView flat{grey.data(), 48, 40, 0, PixelFormat::kRGB};
+
+  RewardSession session(reference_, matching);
+  try {
+    session.push(flat);
+    FAIL() << "a flat first frame was accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("the episode's first frame has no spread in its red channel"),
+              std::string::npos) << e.what();
+  }
+  EXPECT_EQ(session.frames_seen(), 0);
+  RewardSession clean(reference_, plain);
+  std::vector<Step> steps, expected;
+  for (const FrameView& f : views(reference_frames_)) {
+    steps.push_back(session.push(f));
+    expected.push_back(clean.push(f));
+  }
+  expect_same_steps(steps, expected);
+
+  ThreadPool pool(1);
+  const std::vector<float> encoded = model_->encode_frame(views(reference_frames_)[0], pool);
+  try {
+    session.push_encoded(encoded);
+    FAIL() << "push_encoded accepted tokens in a colour-matching session";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("cannot be colour-matched"), std::string::npos) << e.what();
+  }
+  RewardSession other(reference_, matching);
+  try {
+    RewardSession::push_batch({&other}, {flat}, pool);
+    FAIL() << "push_batch accepted a flat first frame";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("frame of session 0: colour matching"), std::string::npos) << e.what();
+  }
+
+  auto flat_start = reference_frames_;
+  flat_start[0] = grey;
+  const auto flat_reference = Reference::from_frames(model_, views(flat_start));
+  EXPECT_NO_THROW(RewardSession(flat_reference, plain));
+  try {
+    RewardSession refused(flat_reference, matching);
+    FAIL() << "a reference with a flat first frame was accepted for colour matching";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("the reference's first frame has no spread"), std::string::npos)
+        << e.what();
+  }
+}
+
 // On the shipped model (the random test model matches every clip to the same reference clip), the session's
 // tracked matches are those of a tracking ProgressGate replaying its score rows; they lag behind the rows'
 // best matches, since the rollout moves two reference clips between scored steps and the tracker one; reset

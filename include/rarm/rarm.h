@@ -15,6 +15,7 @@
 // Errors are rarm::Error exceptions naming the file, tensor, shape or frame involved.
 #pragma once
 
+#include "rarm/colour_match.h"
 #include "rarm/config.h"
 #include "rarm/error.h"
 #include "rarm/frame.h"

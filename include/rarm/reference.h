@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "rarm/colour_match.h"
 #include "rarm/config.h"
 #include "rarm/frame.h"
 #include "rarm/model.h"
@@ -75,6 +76,8 @@ class Reference {
   float score_spread() const noexcept;
   /// g(r_i, r_j) for all i, j, row-major M×M (row = query clip).
   const std::vector<float>& self_scores() const noexcept;
+  /// Colour statistics of the first frame, which SessionOptions::match_colour matches rollouts to.
+  const ColourStats& first_frame_colour() const noexcept;
 
   /// Internal representation, for the library's own use.
   const detail::ReferenceImpl& impl() const noexcept { return *impl_; }

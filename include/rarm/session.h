@@ -36,6 +36,11 @@ struct SessionOptions {
   /// forwards or backwards (so a rollout played backwards is followed backwards). The gate, progress and
   /// rewards then work on that j* as before.
   double track_pace = 0.0;
+  /// Beyond the paper, off by default: colour-match every frame of an episode to the reference
+  /// (colour_match.h), with the gain and offset that give the episode's first frame the reference's first
+  /// frame's per-channel mean and spread. For a change of light or white balance between the demonstration
+  /// and the rollouts. It needs the frames themselves, so `push_encoded` refuses it.
+  bool match_colour = false;
   /// Fill `Step::scores` with the whole score row g(c_t, r_·) at every scored step.
   bool keep_scores = false;
   /// Threads of the session's own pool (ignored when `pool` is set).

@@ -20,6 +20,7 @@ struct ReferenceImpl {
   std::vector<ReferenceClip> clips;  // cached K/V of r_j
   std::vector<float> self_scores;  // M×M, row = query clip
   GateCalibration gate;            // from self_scores
+  ColourStats first_frame_colour;
 
   const ModelImpl& model_impl() const { return model->impl(); }
   int clip_count() const { return static_cast<int>(clips.size()); }

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "rarm/session.h"
 
+#include <optional>
 #include <set>
 
 #include "model/preprocess.h"
@@ -34,6 +35,9 @@ struct RewardSession::State {
   std::vector<const ReferenceClip*> refs;
   std::vector<float> row;
   std::vector<PairScratch> pair_scratch;
+  // With options.match_colour: this episode's colour match, set from its first frame, and the matched frame.
+  std::optional<ColourMatch> colour;
+  std::vector<uint8_t> matched;
 
   State(std::shared_ptr<const Reference> ref, const SessionOptions& opts)
       : reference(std::move(ref)),
@@ -44,6 +48,22 @@ struct RewardSession::State {
         pixels(3 * static_cast<size_t>(config().image_size) * config().image_size) {
     for (const ReferenceClip& r : this->ref().clips) refs.push_back(&r);
     clip.reserve(config().clip_length);
+    // An identity match: it rejects a flat reference now rather than at the first frame.
+    if (opts.match_colour) ColourMatch(reference_colour(), reference_colour(), kReferenceFrame, kReferenceFrame);
+  }
+
+  static constexpr const char* kReferenceFrame = "the reference's first frame";
+  const ColourStats& reference_colour() const { return reference->first_frame_colour(); }
+
+  // Frame t = frames_seen + offset as the session encodes it: with match_colour, matched into `buffer`, the
+  // match being (re)set from the episode's first frame. Throws, naming the frame, when that one is flat.
+  FrameView as_encoded(const FrameView& frame, int64_t offset, std::vector<uint8_t>& buffer) {
+    if (!options.match_colour) return frame;
+    if (frames_seen + offset == 0) {
+      colour.reset();
+      colour.emplace(colour_stats(frame), reference_colour(), "the episode's first frame", kReferenceFrame);
+    }
+    return colour->apply(frame, buffer);
   }
 
   const detail::ReferenceImpl& ref() const { return reference->impl(); }
@@ -60,7 +80,7 @@ struct RewardSession::State {
     return false;
   }
 
-  // Preprocesses and encodes `frame` into `encoded`.
+  // Preprocesses and encodes `frame` (already matched) into `encoded`.
   void encode(const FrameView& frame) {
     preprocess_frame(frame, config(), pixels.data());
     const float* input = pixels.data();
@@ -139,12 +159,17 @@ Step RewardSession::push(const FrameView& frame) {
   State& s = *state_;
   validate_frame(frame);
   const bool needed = s.is_needed(s.frames_seen);
-  if (needed) s.encode(frame);
+  if (needed || s.frames_seen == 0) {  // frame 0 sets the colour match even when no clip needs it
+    const FrameView matched = s.as_encoded(frame, 0, s.matched);
+    if (needed) s.encode(matched);
+  }
   return s.advance(needed ? &s.encoded : nullptr, s.pool());
 }
 
 Step RewardSession::push_encoded(const std::vector<float>& pooled_frame) {
   State& s = *state_;
+  RARM_CHECK(!s.options.match_colour, ErrorCode::kArgument, "push_encoded gets encoded tokens, which cannot "
+             "be colour-matched: use push() or a session without match_colour");
   s.encoded = detail::to_mat(pooled_frame, s.config().pooled_tokens(), s.config().encoder_dim, "pooled frame");
   return s.advance(s.is_needed(s.frames_seen) ? &s.encoded : nullptr, s.pool());
 }
@@ -155,9 +180,14 @@ std::vector<Step> RewardSession::push_all(const std::vector<FrameView>& frames) 
   // Encode every needed frame first, in batches, then step through the rollout.
   std::vector<FrameView> needed;
   std::vector<size_t> needed_index;
+  std::vector<std::vector<uint8_t>> matched(s.options.match_colour ? frames.size() : 0);
   for (size_t f = 0; f < frames.size(); ++f) {
-    if (s.is_needed(s.frames_seen + static_cast<int64_t>(f))) {
-      needed.push_back(frames[f]);
+    const int64_t offset = static_cast<int64_t>(f);
+    const bool used = s.is_needed(s.frames_seen + offset);
+    if (!used && s.frames_seen + offset != 0) continue;
+    const FrameView frame = s.options.match_colour ? s.as_encoded(frames[f], offset, matched[f]) : frames[f];
+    if (used) {
+      needed.push_back(frame);
       needed_index.push_back(f);
     }
   }
@@ -185,6 +215,18 @@ std::vector<Step> RewardSession::push_batch(const std::vector<RewardSession*>& s
                " appears twice");
     validate_numbered_frame(frames[i], i, "frame of session");
   }
+  // Matched into each session's own buffer, so that the views stay valid until the batch is encoded.
+  std::vector<FrameView> matched(frames.size());
+  for (size_t i = 0; i < sessions.size(); ++i) {
+    if (!sessions[i]->state_->is_needed(sessions[i]->state_->frames_seen) && sessions[i]->frames_seen() != 0) {
+      continue;
+    }
+    try {
+      matched[i] = sessions[i]->state_->as_encoded(frames[i], 0, sessions[i]->state_->matched);
+    } catch (const Error& e) {
+      throw Error(e.code(), str_cat("frame of session ", i, ": ", e.message()));
+    }
+  }
   // Frames are batched per model: sessions may be rewarded against references of different models.
   std::vector<Mat> pooled(sessions.size());
   std::vector<size_t> pending;
@@ -197,7 +239,7 @@ std::vector<Step> RewardSession::push_batch(const std::vector<RewardSession*>& s
     std::vector<size_t> members, rest;
     for (size_t i : pending) {
       if (&sessions[i]->state_->ref().model_impl() == model) {
-        batch.push_back(frames[i]);
+        batch.push_back(matched[i]);
         members.push_back(i);
       } else {
         rest.push_back(i);

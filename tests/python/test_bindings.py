@@ -364,10 +364,26 @@ def test_track_pace_reaches_the_session(reference, rollout):
     session = rarm.RewardSession(reference, track_pace=1e6, keep_scores=True)
     assert (session.track_pace, rarm.RewardSession(reference).track_pace) == (1e6, 0.0)
     assert repr(rarm.RewardSession(reference, track_pace=2.0)) == \
-        "rarm.RewardSession(mode=binary, score_every=1, track_pace=2)"
+        "rarm.RewardSession(mode=binary, score_every=1, track_pace=2, match_colour=False)"
     assert_same_steps(session.push_all(rollout), rarm.RewardSession(reference, keep_scores=True).push_all(rollout))
     with pytest.raises(rarm.Error, match="track_pace"):
         rarm.RewardSession(reference, track_pace=-1.0)
+
+
+def test_match_colour_reaches_the_session(model, reference, demo):
+    # The matching itself is tested in C++ (test_colour_match, test_session); here: the option arrives. The
+    # demonstration with its blue channel 20 lower (no level saturates) is matched back to it exactly.
+    relit = demo.copy()
+    relit[..., 2] -= 20
+    matched = rarm.RewardSession(reference, match_colour=True, keep_scores=True)
+    assert (matched.match_colour, rarm.RewardSession(reference).match_colour) == (True, False)
+    assert repr(matched) == "rarm.RewardSession(mode=binary, score_every=1, track_pace=0, match_colour=True)"
+    clean = rarm.RewardSession(reference, keep_scores=True).push_all(demo)
+    assert_same_steps(matched.push_all(relit), clean)
+    unmatched = rarm.RewardSession(reference, keep_scores=True).push_all(relit)
+    assert [step_fields(s) for s in unmatched] != [step_fields(s) for s in clean]
+    with pytest.raises(rarm.Error, match="cannot be colour-matched"):
+        matched.push_encoded(model.encode_frame(demo[0]))
 
 
 def test_score_every(reference, rollout):

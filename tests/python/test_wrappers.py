@@ -129,6 +129,13 @@ def test_reset_starts_a_new_session_episode(reference):
     assert (wrapper.session.frames_seen, wrapper.session.progress) == (1, 0.0)
 
 
+def test_session_options_reach_every_wrapper_session(reference):
+    wrapper = rarm.RewardWrapper(FakeEnv(5), reference, track_pace=2.0, match_colour=True)
+    vector = rarm.VectorRewardWrapper(FakeVectorEnv(LENGTHS), reference, track_pace=2.0, match_colour=True)
+    for session in [wrapper.session, *vector.sessions]:
+        assert (session.track_pace, session.match_colour) == (2.0, True)
+
+
 def test_reset_returns_the_env_result(reference):
     wrapper = rarm.RewardWrapper(FakeEnv(5), reference)
     assert wrapper.reset() == (0, {"episode": 1})

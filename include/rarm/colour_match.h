@@ -1,0 +1,50 @@
+// SPDX-License-Identifier: Apache-2.0
+// Colour matching of a rollout to its reference (beyond the paper): a per-channel gain and offset that give
+// the rollout's first frame the colour statistics of the reference's first frame, applied to every frame of
+// the episode. It undoes a global change of light, white balance or exposure between the demonstration
+// and the rollout; a local change (a highlight, a recoloured object) it cannot undo.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <vector>
+
+#include "rarm/frame.h"
+
+namespace rarm {
+
+/// Per-channel mean and standard deviation of one frame's pixels, in 0–255 units, in R, G, B order
+/// whatever the frame's format.
+struct ColourStats {
+  std::array<double, 3> mean{};
+  std::array<double, 3> deviation{};
+};
+
+/// Throws rarm::Error(kArgument) for an invalid frame.
+ColourStats colour_stats(const FrameView& frame);
+
+/// Below this standard deviation (0–255 units) a channel is taken as flat: no gain can be estimated from it.
+constexpr double kMinColourDeviation = 1.0;
+
+/// Maps channel c of a pixel to gain_c·x + offset_c, rounded; results beyond 0–255 saturate, as a camera's
+/// do. `from` are the statistics the frames to match have, `to` those they should have.
+class ColourMatch {
+ public:
+  /// Throws rarm::Error(kArgument) naming the channel and which side (`from_name`, `to_name`: e.g.
+  /// "the rollout's first frame") when a channel of either is flat (deviation < kMinColourDeviation).
+  ColourMatch(const ColourStats& from, const ColourStats& to, const char* from_name, const char* to_name);
+
+  /// Writes the matched frame, tightly packed and in the frame's own channel order, to `out` (resized to
+  /// fit; no allocation once it has the size) and returns a view of it.
+  FrameView apply(const FrameView& frame, std::vector<uint8_t>& out) const;
+
+  double gain(int channel) const { return gain_.at(channel); }      ///< channel 0 = R, 1 = G, 2 = B
+  double offset(int channel) const { return offset_.at(channel); }
+
+ private:
+  std::array<double, 3> gain_{};
+  std::array<double, 3> offset_{};
+  std::array<std::array<uint8_t, 256>, 3> table_{};  // per RGB channel: the mapped value of each level
+};
+
+}  // namespace rarm

@@ -1,0 +1,79 @@
+// SPDX-License-Identifier: Apache-2.0
+#include "rarm/colour_match.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "util/check.h"
+
+namespace rarm {
+namespace {
+
+constexpr const char* kChannelNames[3] = {"red", "green", "blue"};
+
+// Which byte of a pixel holds RGB channel c.
+int byte_of(int c, PixelFormat format) { return format == PixelFormat::kRGB || c == 1 ? c : 2 - c; }
+
+size_t row_stride(const FrameView& f) { return f.row_stride ? f.row_stride : static_cast<size_t>(f.width) * 3; }
+
+void check_spread(const ColourStats& stats, const char* name) {
+  for (int c = 0; c < 3; ++c) {
+    RARM_CHECK(stats.deviation[c] >= kMinColourDeviation, ErrorCode::kArgument, "colour matching: ", name,
+               " has no spread in its ", kChannelNames[c], " channel (standard deviation ", stats.deviation[c],
+               " < ", kMinColourDeviation, "), so no gain can be estimated from it");
+  }
+}
+
+}  // namespace
+
+ColourStats colour_stats(const FrameView& frame) {
+  validate_frame(frame);
+  std::array<double, 3> sum{}, squares{};
+  for (int y = 0; y < frame.height; ++y) {
+    const uint8_t* row = frame.data + static_cast<size_t>(y) * row_stride(frame);
+    for (int x = 0; x < frame.width; ++x) {
+      for (int c = 0; c < 3; ++c) {
+        const double v = row[3 * x + byte_of(c, frame.format)];
+        sum[c] += v;
+        squares[c] += v * v;
+      }
+    }
+  }
+  const double n = static_cast<double>(frame.width) * frame.height;
+  ColourStats stats;
+  for (int c = 0; c < 3; ++c) {
+    stats.mean[c] = sum[c] / n;
+    stats.deviation[c] = std::sqrt(std::max(0.0, squares[c] / n - stats.mean[c] * stats.mean[c]));
+  }
+  return stats;
+}
+
+ColourMatch::ColourMatch(const ColourStats& from, const ColourStats& to, const char* from_name,
+                         const char* to_name) {
+  check_spread(from, from_name);
+  check_spread(to, to_name);
+  for (int c = 0; c < 3; ++c) {
+    gain_[c] = to.deviation[c] / from.deviation[c];
+    offset_[c] = to.mean[c] - gain_[c] * from.mean[c];
+    for (int level = 0; level < 256; ++level) {
+      const double v = std::round(gain_[c] * level + offset_[c]);
+      table_[c][level] = static_cast<uint8_t>(std::clamp(v, 0.0, 255.0));
+    }
+  }
+}
+
+FrameView ColourMatch::apply(const FrameView& frame, std::vector<uint8_t>& out) const {
+  validate_frame(frame);
+  const size_t packed = static_cast<size_t>(frame.width) * 3;
+  out.resize(packed * frame.height);
+  int table_of_byte[3];
+  for (int c = 0; c < 3; ++c) table_of_byte[byte_of(c, frame.format)] = c;
+  for (int y = 0; y < frame.height; ++y) {
+    const uint8_t* in = frame.data + static_cast<size_t>(y) * row_stride(frame);
+    uint8_t* row = out.data() + static_cast<size_t>(y) * packed;
+    for (size_t i = 0; i < packed; ++i) row[i] = table_[table_of_byte[i % 3]][in[i]];
+  }
+  return FrameView{out.data(), frame.width, frame.height, 0, frame.format};
+}
+
+}  // namespace rarm
