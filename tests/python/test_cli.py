@@ -234,6 +234,39 @@ def test_calibrate_reads_an_image_folder(tmp_path):
     assert re.search(r"^clips\s+2 ", result.stdout, re.M)
 
 
+def test_match_colour_undoes_a_change_of_light_in_score_and_eval(tmp_path):
+    # A textured reference as PNGs (lossless) and the same frames under other light: red 20 lower, green 25
+    # higher, blue 10 lower; no level saturates, so matching the relit frames to the reference undoes it exactly.
+    rng = np.random.default_rng(3)
+    frames = [rng.integers(30, 200, (24, 24, 3), dtype=np.uint8) for _ in range(10)]
+    reference, relit = tmp_path / "reference", tmp_path / "relit"
+    for folder, shift in ((reference, (0, 0, 0)), (relit, (-20, 25, -10))):
+        folder.mkdir()
+        for t, rgb in enumerate(frames):
+            cv2.imwrite(str(folder / f"{t:03d}.png"), (rgb.astype(int) + shift).astype(np.uint8)[..., ::-1])
+
+    def steps(rollout, *extra):
+        out = tmp_path / "steps.csv"
+        run("score", "--reference", reference, "--rollout", rollout, "--model", MODEL, "--threads", 1, "--quiet",
+            "--mode", "similarity", "--out", out, *extra)
+        return read_csv(out)
+
+    clean = steps(reference)
+    assert steps(relit, "--match-colour") == clean
+    assert steps(relit) != clean
+
+    def metrics(*extra):
+        run("eval", "--reference", reference, "--successes", relit, "--failures", relit, "--model", MODEL, "--quiet",
+            "--no-audit", "--baselines", "pixels", "--modes", "similarity", "--json", tmp_path / "r.json", *extra)
+        return [t["modes"] for t in json.loads((tmp_path / "r.json").read_text())["tasks"]]
+
+    run("eval", "--reference", reference, "--successes", reference, "--failures", reference, "--model", MODEL,
+        "--quiet", "--no-audit", "--baselines", "pixels", "--modes", "similarity", "--json", tmp_path / "r.json")
+    expected = [t["modes"] for t in json.loads((tmp_path / "r.json").read_text())["tasks"]]
+    assert metrics("--match-colour") == expected
+    assert metrics() != expected
+
+
 def test_compare(videos, tmp_path):
     heatmap = tmp_path / "matrix.png"
     result = run("compare", "--reference", videos["reference"], "--rollout", videos["rollout"],
