@@ -119,6 +119,16 @@ class VideoCache {
   std::map<std::string, std::vector<Image>> videos_;
 };
 
+// `scorer`'s steps for `frames` against each of its references; an error names `path`, where they came from.
+std::vector<std::vector<Step>> score_video(const RolloutScorer& scorer, const std::vector<Image>& frames,
+                                           const std::string& path) {
+  try {
+    return scorer.score_each(frames);
+  } catch (const Error& e) {
+    throw Error(e.code(), path + ": " + e.message());
+  }
+}
+
 // Everything one comparator scores for task `t` of `sets`, replayed under each mode.
 class TaskEvaluation {
  public:
@@ -160,8 +170,9 @@ class TaskEvaluation {
   }
 
  private:
-  std::vector<Step> score(const std::vector<Image>& frames) {
-    std::vector<Step> steps = scorer_.score(frames);
+  // The steps of `frames` (from the video at `path`) against the reference.
+  std::vector<Step> score(const std::vector<Image>& frames, const std::string& path) {
+    std::vector<Step> steps = std::move(score_video(scorer_, frames, path).front());
     tick_();
     return steps;
   }
@@ -171,11 +182,11 @@ class TaskEvaluation {
     ScoredSet scored;
     for (const std::string& path : set.successes) {
       const std::vector<Image> frames = perturb(videos_.get(path), p);
-      scored.successes.push_back(score(frames));
-      scored.reversed_successes.push_back(score(reversed(frames)));
+      scored.successes.push_back(score(frames, path));
+      scored.reversed_successes.push_back(score(reversed(frames), path + " (reversed)"));
     }
     for (const std::string& path : set.failures) {
-      scored.failures.push_back(score(perturb(videos_.get(path), p)));
+      scored.failures.push_back(score(perturb(videos_.get(path), p), path));
     }
     return scored;
   }
@@ -185,13 +196,14 @@ class TaskEvaluation {
     const RolloutSet& set = sets_[t_];
     std::vector<std::vector<Step>> probes;
     if (!options_.audit || set.successes.empty()) return probes;
-    const std::vector<Image>& first = videos_.get(set.successes.front());
-    probes.push_back(score(frozen(first)));
-    probes.push_back(score(shuffled(first, 7)));
-    probes.push_back(score(reversed(videos_.get(set.reference))));
+    const std::string& first_path = set.successes.front();
+    const std::vector<Image>& first = videos_.get(first_path);
+    probes.push_back(score(frozen(first), first_path + " (frozen)"));
+    probes.push_back(score(shuffled(first, 7), first_path + " (shuffled)"));
+    probes.push_back(score(reversed(videos_.get(set.reference)), set.reference + " (reversed)"));
     const RolloutSet& other = sets_[(t_ + 1) % sets_.size()];
     if (sets_.size() > 1 && !other.successes.empty()) {
-      probes.push_back(score(videos_.get(other.successes.front())));
+      probes.push_back(score(videos_.get(other.successes.front()), other.successes.front()));
     } else {
       tick_();
     }
@@ -256,16 +268,16 @@ TaskResult rotated_task(const RolloutScorer& scorer, const RolloutSet& set, cons
   episodes.insert(episodes.end(), set.successes.begin(), set.successes.end());
   // [rollout][reference] → the rollout's steps against that reference.
   std::vector<std::vector<std::vector<Step>>> forward, backward, failures;
-  auto score = [&](const std::vector<Image>& frames) {
-    std::vector<std::vector<Step>> steps = scorer.score_each(frames);
+  auto score = [&](const std::vector<Image>& frames, const std::string& path) {
+    std::vector<std::vector<Step>> steps = score_video(scorer, frames, path);
     tick();
     return steps;
   };
   for (const std::string& path : episodes) {
-    forward.push_back(score(videos.get(path)));
-    backward.push_back(score(reversed(videos.get(path))));
+    forward.push_back(score(videos.get(path), path));
+    backward.push_back(score(reversed(videos.get(path)), path + " (reversed)"));
   }
-  for (const std::string& path : set.failures) failures.push_back(score(videos.get(path)));
+  for (const std::string& path : set.failures) failures.push_back(score(videos.get(path), path));
 
   std::vector<TaskResult> per_reference(episodes.size());
   for (size_t r = 0; r < episodes.size(); ++r) {

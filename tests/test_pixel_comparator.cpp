@@ -236,6 +236,26 @@ TEST(PixelComparatorEvaluation, VocFollowsTheMatchesAndTheGateStopsAStillRollout
   EXPECT_GT(ungated.failure_final_progress, 0.3);  // without the gate the still square counts as progress
 }
 
+// With colour matching, a rollout whose first frame is flat cannot be matched: the error names its video.
+TEST(PixelComparatorEvaluation, AColourMatchedEvalNamesTheRolloutItCannotMatch) {
+  const std::string forward = write_folder("forward_for_matching", moving_square());
+  std::vector<Image> dark_start = moving_square();
+  dark_start.front() = Image{kSide, kSide, std::vector<uint8_t>(kSide * kSide * 3, 0)};
+  const std::string dark = write_folder("dark_start", dark_start);
+  EvalOptions options;
+  options.audit = false;
+  options.match_colour = true;
+  try {
+    evaluate({pixel_comparator(clip_shape())}, {{"slide", forward, {forward}, {dark}}}, options);
+    FAIL() << "a rollout with a flat first frame was colour-matched";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find(dark + ": colour matching: the rollout's first frame has no spread"),
+              std::string::npos) << e.what();
+  }
+  options.match_colour = false;
+  EXPECT_NO_THROW(evaluate({pixel_comparator(clip_shape())}, {{"slide", forward, {forward}, {dark}}}, options));
+}
+
 // The square sliding from `from` to `to` (left edge, pixels) over kFrames frames.
 std::vector<Image> slide(double from, double to) {
   std::vector<Image> frames;

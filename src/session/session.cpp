@@ -60,7 +60,6 @@ struct RewardSession::State {
   FrameView as_encoded(const FrameView& frame, int64_t offset, std::vector<uint8_t>& buffer) {
     if (!options.match_colour) return frame;
     if (frames_seen + offset == 0) {
-      colour.reset();
       colour.emplace(colour_stats(frame), reference_colour(), "the episode's first frame", kReferenceFrame);
     }
     return colour->apply(frame, buffer);
@@ -218,11 +217,10 @@ std::vector<Step> RewardSession::push_batch(const std::vector<RewardSession*>& s
   // Matched into each session's own buffer, so that the views stay valid until the batch is encoded.
   std::vector<FrameView> matched(frames.size());
   for (size_t i = 0; i < sessions.size(); ++i) {
-    if (!sessions[i]->state_->is_needed(sessions[i]->state_->frames_seen) && sessions[i]->frames_seen() != 0) {
-      continue;
-    }
+    State& s = *sessions[i]->state_;
+    if (!s.is_needed(s.frames_seen) && s.frames_seen != 0) continue;
     try {
-      matched[i] = sessions[i]->state_->as_encoded(frames[i], 0, sessions[i]->state_->matched);
+      matched[i] = s.as_encoded(frames[i], 0, s.matched);
     } catch (const Error& e) {
       throw Error(e.code(), str_cat("frame of session ", i, ": ", e.message()));
     }
