@@ -44,13 +44,15 @@ Comparator colour_matched(Comparator inner) {
   ScorerFactory calibrate = inner.calibrate;
   return {std::move(inner.name),
           [calibrate](const std::vector<const std::vector<Image>*>& references, const ScoringOptions& options) {
+            std::unique_ptr<RolloutScorer> scorer = calibrate(references, options);  // names an empty reference
             std::vector<ColourStats> colours;
             for (const std::vector<Image>* frames : references) {
-              // An empty reference is left to the inner comparator, which names it.
-              colours.push_back(frames->empty() ? ColourStats{} : colour_stats(frames->front().view()));
+              // A flat reference is refused here, at calibration, where the eval names its video.
+              colours.push_back(colour_stats(frames->front().view()));
+              check_colour_spread(colours.back(), "the reference's first frame");
             }
-            return std::unique_ptr<RolloutScorer>(
-                std::make_unique<ColourMatchedScorer>(calibrate(references, options), std::move(colours)));
+            return std::unique_ptr<RolloutScorer>(std::make_unique<ColourMatchedScorer>(std::move(scorer),
+                                                                                        std::move(colours)));
           }};
 }
 

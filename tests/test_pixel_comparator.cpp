@@ -236,8 +236,8 @@ TEST(PixelComparatorEvaluation, VocFollowsTheMatchesAndTheGateStopsAStillRollout
   EXPECT_GT(ungated.failure_final_progress, 0.3);  // without the gate the still square counts as progress
 }
 
-// With colour matching, a rollout whose first frame is flat cannot be matched: the error names its video.
-TEST(PixelComparatorEvaluation, AColourMatchedEvalNamesTheRolloutItCannotMatch) {
+// With colour matching, a video whose first frame is flat cannot be matched: the error names it.
+TEST(PixelComparatorEvaluation, AColourMatchedEvalNamesTheVideoItCannotMatch) {
   const std::string forward = write_folder("forward_for_matching", moving_square());
   std::vector<Image> dark_start = moving_square();
   dark_start.front() = Image{kSide, kSide, std::vector<uint8_t>(kSide * kSide * 3, 0)};
@@ -250,6 +250,14 @@ TEST(PixelComparatorEvaluation, AColourMatchedEvalNamesTheRolloutItCannotMatch) 
     FAIL() << "a rollout with a flat first frame was colour-matched";
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find(dark + ": colour matching: the rollout's first frame has no spread"),
+              std::string::npos) << e.what();
+  }
+  // As the reference it is refused at calibration, which names the reference's video.
+  try {
+    evaluate({pixel_comparator(clip_shape())}, {{"slide", dark, {forward}, {forward}}}, options);
+    FAIL() << "a reference with a flat first frame was colour-matched to";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find(dark + ": colour matching: the reference's first frame has no spread"),
               std::string::npos) << e.what();
   }
   options.match_colour = false;

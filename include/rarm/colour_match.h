@@ -26,6 +26,10 @@ ColourStats colour_stats(const FrameView& frame);
 /// Below this standard deviation (0–255 units) a channel is taken as flat: no gain can be estimated from it.
 constexpr double kMinColourDeviation = 1.0;
 
+/// Throws rarm::Error(kArgument) naming `name` (e.g. "the reference's first frame") and the channel when a
+/// channel of `stats` is flat, so that a frame can be refused before any match is built from it.
+void check_colour_spread(const ColourStats& stats, const char* name);
+
 /// Maps channel c of a pixel to gain_c·x + offset_c, rounded; results beyond 0–255 saturate, as a camera's
 /// do. `from` are the statistics the frames to match have, `to` those they should have.
 class ColourMatch {

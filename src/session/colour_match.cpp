@@ -16,15 +16,15 @@ int byte_of(int c, PixelFormat format) { return format == PixelFormat::kRGB || c
 
 size_t row_stride(const FrameView& f) { return f.row_stride ? f.row_stride : static_cast<size_t>(f.width) * 3; }
 
-void check_spread(const ColourStats& stats, const char* name) {
+}  // namespace
+
+void check_colour_spread(const ColourStats& stats, const char* name) {
   for (int c = 0; c < 3; ++c) {
     RARM_CHECK(stats.deviation[c] >= kMinColourDeviation, ErrorCode::kArgument, "colour matching: ", name,
                " has no spread in its ", kChannelNames[c], " channel (standard deviation ", stats.deviation[c],
                " < ", kMinColourDeviation, "), so no gain can be estimated from it");
   }
 }
-
-}  // namespace
 
 ColourStats colour_stats(const FrameView& frame) {
   validate_frame(frame);
@@ -50,8 +50,8 @@ ColourStats colour_stats(const FrameView& frame) {
 
 ColourMatch::ColourMatch(const ColourStats& from, const ColourStats& to, const char* from_name,
                          const char* to_name) {
-  check_spread(from, from_name);
-  check_spread(to, to_name);
+  check_colour_spread(from, from_name);
+  check_colour_spread(to, to_name);
   for (int c = 0; c < 3; ++c) {
     gain_[c] = to.deviation[c] / from.deviation[c];
     offset_[c] = to.mean[c] - gain_[c] * from.mean[c];

@@ -48,8 +48,8 @@ struct RewardSession::State {
         pixels(3 * static_cast<size_t>(config().image_size) * config().image_size) {
     for (const ReferenceClip& r : this->ref().clips) refs.push_back(&r);
     clip.reserve(config().clip_length);
-    // An identity match: it rejects a flat reference now rather than at the first frame.
-    if (opts.match_colour) ColourMatch(reference_colour(), reference_colour(), kReferenceFrame, kReferenceFrame);
+    // A flat reference is refused now rather than at the first frame.
+    if (opts.match_colour) check_colour_spread(reference_colour(), kReferenceFrame);
   }
 
   static constexpr const char* kReferenceFrame = "the reference's first frame";
