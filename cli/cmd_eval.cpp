@@ -142,6 +142,7 @@ int run_eval(const std::vector<std::string>& argv) {
   options.scoring.score_every = args.get_int("score-every", 1, 1);
   options.track_pace = track_pace(args);
   options.match_colour = args.has("match-colour");
+  options.align_view = args.has("align-view");
   options.scoring.n_threads = thread_count(args);
   const auto model = load_model(args.get("model"), precision(args));
   const std::optional<double> pixel_slack = args.get_double("pixel-slack");

@@ -46,6 +46,10 @@ void add_matching_options(ArgParser& parser) {
   parser.add_flag("match-colour",
                   "colour-match each rollout to the reference: the per-channel gain and offset that give its first "
                   "frame the reference's first frame's colour statistics (beyond the paper; default off)");
+  parser.add_flag("align-view",
+                  "align each rollout to the reference's view: the perspective map that best lays its first frame "
+                  "over the reference's, where it clearly improves their correlation; before --match-colour "
+                  "(beyond the paper; default off)");
 }
 
 double track_pace(const ParsedArgs& args) {
@@ -86,6 +90,7 @@ RolloutSettings rollout_settings(const ParsedArgs& args) {
   settings.options.score_every = args.get_int("score-every", 1, 1);
   settings.options.track_pace = track_pace(args);
   settings.options.match_colour = args.has("match-colour");
+  settings.options.align_view = args.has("align-view");
   return settings;
 }
 

@@ -7,7 +7,7 @@
 #include <memory>
 #include <string>
 
-#include "colour_matched_comparator.h"
+#include "matched_comparator.h"
 #include "metrics.h"
 #include "rarm/error.h"
 #include "rarm/progress_gate.h"
@@ -372,7 +372,8 @@ std::vector<TaskResult> evaluate(const std::vector<Comparator>& comparators,
     std::vector<const std::vector<Image>*> reference_frames;
     for (const std::string& path : references) reference_frames.push_back(&videos.get(path));
     for (const Comparator& given : comparators) {
-      const Comparator comparator = options.match_colour ? colour_matched(given) : given;
+      const RolloutMatching matching{options.align_view, options.match_colour};
+      const Comparator comparator = matching.any() ? matched_to_reference(given, matching) : given;
       std::unique_ptr<RolloutScorer> scorer;
       try {
         scorer = comparator.calibrate(reference_frames, options.scoring);

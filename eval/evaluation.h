@@ -37,9 +37,10 @@ struct EvalOptions {
   /// SessionOptions::track_pace of every replay (0, the default: off, the paper's rule); the score rows are
   /// the same either way.
   double track_pace = 0.0;
-  /// Colour-match every rollout to each reference before any comparator scores it, as
-  /// SessionOptions::match_colour does (colour_matched_comparator.h). With several references (rotation)
-  /// each rollout is then scored once per reference.
+  /// Align every rollout to each reference's view, and/or colour-match it, before any comparator scores it, as
+  /// SessionOptions::align_view and match_colour do (matched_comparator.h). With several references
+  /// (rotation) each rollout is then scored once per reference.
+  bool align_view = false;
   bool match_colour = false;
   /// Called with (rollouts done, rollouts total).
   ProgressCallback progress;

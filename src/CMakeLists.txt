@@ -52,6 +52,7 @@ add_library(rarm
   session/colour_match.cpp
   session/reference.cpp
   session/session.cpp
+  session/view_align.cpp
 )
 add_library(rarm::rarm ALIAS rarm)
 rarm_set_warnings(rarm)

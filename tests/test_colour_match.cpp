@@ -7,7 +7,7 @@
 
 #include <gtest/gtest.h>
 
-#include "colour_matched_comparator.h"
+#include "matched_comparator.h"
 #include "model_comparator.h"
 #include "moving_square.h"
 #include "rarm/colour_match.h"
@@ -120,7 +120,7 @@ TEST(ColourMatchedComparator, ScoresARelitRolloutAsTheCleanOne) {
   }
   const std::vector<Image> other_reference = testing::moving_square(4);
   const eval::Comparator plain = eval::model_comparator("model", model);
-  const eval::Comparator matched = eval::colour_matched(plain);
+  const eval::Comparator matched = eval::matched_to_reference(plain, eval::RolloutMatching{false, true});
   EXPECT_EQ(matched.name, "model");
   const auto plain_scorer = plain.calibrate({&clean, &other_reference}, {});
   const auto matched_scorer = matched.calibrate({&clean, &other_reference}, {});

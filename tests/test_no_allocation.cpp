@@ -79,21 +79,41 @@ struct Allocations {
   long on_workers = 0;      // by the pool's workers, from the session's start to its end
 };
 
-// With `match_colour`, the session is reset half way, so that a new first frame sets a new colour match.
-Allocations count_while_stepping(Precision precision, int threads, int score_every, bool match_colour = false) {
+// The frames moved `shift` pixels to the right, the columns uncovered repeating the first one.
+std::vector<std::vector<uint8_t>> moved_right(std::vector<std::vector<uint8_t>> frames, int size, int shift) {
+  for (auto& rgb : frames) {
+    for (int y = 0; y < size; ++y) {
+      uint8_t* row = rgb.data() + static_cast<size_t>(y) * size * 3;
+      std::copy_backward(row, row + (size - shift) * 3, row + size * 3);
+      for (int x = 1; x < shift; ++x) std::copy_n(row, 3, row + x * 3);
+    }
+  }
+  return frames;
+}
+
+// What the session does to frames before encoding them. With kColour, the session is reset half way, so that
+// a new first frame sets a new colour match. With kView, the rollout is the reference's frames moved, so that
+// every frame is aligned.
+enum class FrameMaps { kNone, kColour, kView };
+
+Allocations count_while_stepping(Precision precision, int threads, int score_every,
+                                 FrameMaps maps = FrameMaps::kNone) {
   t_is_test_thread = true;
   LoadOptions load;
   load.precision = precision;
   const auto model = Model::load(kTinyModel, load);
   const int size = model->config().image_size;
   const auto frames = noise_frames(40, size);
-  std::vector<FrameView> views;
-  for (const auto& f : frames) views.push_back({f.data(), size, size, 0, PixelFormat::kRGB});
-  const auto reference = Reference::from_frames(model, {views.begin(), views.begin() + 16});
+  const auto rollout = maps == FrameMaps::kView ? moved_right(frames, size, 3) : frames;
+  std::vector<FrameView> views, reference_views;
+  for (const auto& f : rollout) views.push_back({f.data(), size, size, 0, PixelFormat::kRGB});
+  for (size_t t = 0; t < 16; ++t) reference_views.push_back({frames[t].data(), size, size, 0, PixelFormat::kRGB});
+  const auto reference = Reference::from_frames(model, reference_views);
   SessionOptions options;
   options.n_threads = threads;
   options.score_every = score_every;
-  options.match_colour = match_colour;
+  options.match_colour = maps == FrameMaps::kColour;
+  options.align_view = maps == FrameMaps::kView;
   Allocations counted;
   const long workers_before = g_worker_allocations.load();
   {
@@ -102,7 +122,7 @@ Allocations count_while_stepping(Precision precision, int threads, int score_eve
     const long before = g_allocations.load();
     int scored = 0;
     for (int t = 20; t < 40; ++t) {
-      if (match_colour && t == 30) session.reset();
+      if (maps == FrameMaps::kColour && t == 30) session.reset();
       scored += session.push(views[t]).scored;
     }
     counted.while_stepping = g_allocations.load() - before;
@@ -131,8 +151,13 @@ TEST(NoAllocation, PushAllocatesNothingAfterWarmUp) {
 }
 
 TEST(NoAllocation, ColourMatchedPushAllocatesNothingAfterWarmUp) {
-  EXPECT_EQ(count_while_stepping(Precision::kF32, 1, 1, true).while_stepping, 0);
-  EXPECT_EQ(count_while_stepping(Precision::kF32, 2, 3, true).while_stepping, 0);
+  EXPECT_EQ(count_while_stepping(Precision::kF32, 1, 1, FrameMaps::kColour).while_stepping, 0);
+  EXPECT_EQ(count_while_stepping(Precision::kF32, 2, 3, FrameMaps::kColour).while_stepping, 0);
+}
+
+TEST(NoAllocation, AlignedPushAllocatesNothingAfterTheFirstFrame) {
+  EXPECT_EQ(count_while_stepping(Precision::kF32, 1, 1, FrameMaps::kView).while_stepping, 0);
+  EXPECT_EQ(count_while_stepping(Precision::kF32, 2, 3, FrameMaps::kView).while_stepping, 0);
 }
 
 TEST(NoAllocation, PoolWorkersNeverAllocate) {

@@ -390,7 +390,7 @@ TEST_F(SessionTest, ColourMatchingNamesAFlatFirstFrameAndRefusesEncodedFrames) {
     session.push_encoded(encoded);
     FAIL() << "push_encoded accepted tokens in a colour-matching session";
   } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("cannot be colour-matched"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("cannot be aligned or colour-matched"), std::string::npos) << e.what();
   }
   RewardSession other(reference_, matching);
   try {

@@ -41,6 +41,11 @@ struct SessionOptions {
   /// frame's per-channel mean and spread. For a change of light or white balance between the demonstration
   /// and the rollouts. It needs the frames themselves, so `push_encoded` refuses it.
   bool match_colour = false;
+  /// Beyond the paper, off by default: align every frame of an episode to the reference's view
+  /// (view_align.h), with the perspective map that best lays the episode's first frame over the reference's
+  /// first frame, where that map clearly improves their correlation. For a camera moved a little between the
+  /// demonstration and the rollouts. Applied before colour matching; `push_encoded` refuses it.
+  bool align_view = false;
   /// Fill `Step::scores` with the whole score row g(c_t, r_·) at every scored step.
   bool keep_scores = false;
   /// Threads of the session's own pool (ignored when `pool` is set).

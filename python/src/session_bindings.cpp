@@ -126,25 +126,29 @@ void bind_session(py::module_& module) {
       "One episode stream scored against a Reference. Not thread-safe: use one session per environment "
       "(and per thread); many sessions may share a Model and a Reference.")
       .def(py::init([](std::shared_ptr<Reference> reference, int score_every, const std::string& mode,
-                       double track_pace, bool match_colour, bool keep_scores, int threads) {
+                       double track_pace, bool match_colour, bool align_view, bool keep_scores, int threads) {
              SessionOptions options;
              options.score_every = score_every;
              options.mode = parse_reward_mode(mode);
              options.track_pace = track_pace;
              options.match_colour = match_colour;
+             options.align_view = align_view;
              options.keep_scores = keep_scores;
              options.n_threads = threads;
              return std::make_unique<PySession>(std::move(reference), options);
            }),
            py::arg("reference"), py::kw_only(), py::arg("score_every") = 1, py::arg("mode") = "binary",
-           py::arg("track_pace") = 0.0, py::arg("match_colour") = false,
+           py::arg("track_pace") = 0.0, py::arg("match_colour") = false, py::arg("align_view") = false,
            py::arg("keep_scores") = false, py::arg("threads") = 1,
            "score_every: score every k-th frame once a full clip exists. mode: \"binary\" (the paper), "
            "\"delta\" (rewards sum to the final progress), \"ungated\" or \"similarity\" (ablations). "
            "track_pace: follow the best match along the reference for rollouts up to this many times the "
            "reference's pace (beyond the paper; 0, the default, is off). match_colour: give every frame of an "
            "episode the per-channel gain and offset that match its first frame's colours to the reference's "
-           "first frame's (beyond the paper; off by default; push_encoded refuses it). keep_scores: fill "
+           "first frame's (beyond the paper; off by default; push_encoded refuses it). align_view: see every "
+           "frame of an episode through the perspective map that best lays its first frame over the reference's "
+           "first frame, where that clearly improves their correlation, before any colour match (beyond the "
+           "paper; off by default; push_encoded refuses it). keep_scores: fill "
            "Step.scores. "
            "threads: the session's own compute threads.")
       .def(
@@ -209,13 +213,15 @@ void bind_session(py::module_& module) {
       .def_property_readonly("score_every", [](const PySession& s) { return options_of(s).score_every; })
       .def_property_readonly("track_pace", [](const PySession& s) { return options_of(s).track_pace; })
       .def_property_readonly("match_colour", [](const PySession& s) { return options_of(s).match_colour; })
+      .def_property_readonly("align_view", [](const PySession& s) { return options_of(s).align_view; })
       .def_property_readonly("keep_scores", [](const PySession& s) { return options_of(s).keep_scores; })
       .def_property_readonly("threads", [](const PySession& s) { return options_of(s).n_threads; })
       .def("__repr__", [](const PySession& s) {  // options only: the state may be changing in another thread
         std::ostringstream text;
         text << "rarm.RewardSession(mode=" << reward_mode_name(options_of(s).mode)
              << ", score_every=" << options_of(s).score_every << ", track_pace=" << options_of(s).track_pace
-             << ", match_colour=" << (options_of(s).match_colour ? "True" : "False") << ")";
+             << ", match_colour=" << (options_of(s).match_colour ? "True" : "False")
+             << ", align_view=" << (options_of(s).align_view ? "True" : "False") << ")";
         return text.str();
       });
 }

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <memory>
+#include <optional>
 #include <vector>
 
 #include "model/comparator.h"
@@ -21,6 +22,7 @@ struct ReferenceImpl {
   std::vector<float> self_scores;  // M×M, row = query clip
   GateCalibration gate;            // from self_scores
   ColourStats first_frame_colour;
+  std::optional<AlignmentImage> first_frame_view;  // set with the rest; optional only for construction order
 
   const ModelImpl& model_impl() const { return model->impl(); }
   int clip_count() const { return static_cast<int>(clips.size()); }

@@ -35,8 +35,11 @@ struct RewardSession::State {
   std::vector<const ReferenceClip*> refs;
   std::vector<float> row;
   std::vector<PairScratch> pair_scratch;
-  // With options.match_colour: this episode's colour match, set from its first frame, and the matched frame.
+  // With options.align_view and options.match_colour: this episode's view alignment and colour match, set
+  // from its first frame; the aligned frame when both are on, and the frame as encoded.
+  std::optional<ViewAlignment> view;
   std::optional<ColourMatch> colour;
+  std::vector<uint8_t> aligned;
   std::vector<uint8_t> matched;
 
   State(std::shared_ptr<const Reference> ref, const SessionOptions& opts)
@@ -53,16 +56,28 @@ struct RewardSession::State {
   }
 
   static constexpr const char* kReferenceFrame = "the reference's first frame";
+  static constexpr const char* kEpisodeFrame = "the episode's first frame";
   const ColourStats& reference_colour() const { return reference->first_frame_colour(); }
 
-  // Frame t = frames_seen + offset as the session encodes it: with match_colour, matched into `buffer`, the
-  // match being (re)set from the episode's first frame. Throws, naming the frame, when that one is flat.
+  // Whether frames are changed before they are encoded.
+  bool transforms_frames() const { return options.align_view || options.match_colour; }
+
+  // Frame t = frames_seen + offset as the session encodes it: aligned, then colour-matched, into `buffer` as
+  // the options ask, the maps being (re)set from the episode's first frame. Throws, naming the frame, when
+  // that one is flat.
   FrameView as_encoded(const FrameView& frame, int64_t offset, std::vector<uint8_t>& buffer) {
-    if (!options.match_colour) return frame;
-    if (frames_seen + offset == 0) {
-      colour.emplace(colour_stats(frame), reference_colour(), "the episode's first frame", kReferenceFrame);
+    if (!transforms_frames()) return frame;
+    const bool first = frames_seen + offset == 0;
+    FrameView out = frame;
+    if (options.align_view) {
+      if (first) view.emplace(AlignmentImage(frame), reference->first_frame_view(), kEpisodeFrame);
+      out = view->apply(out, options.match_colour ? aligned : buffer);
     }
-    return colour->apply(frame, buffer);
+    if (options.match_colour) {
+      if (first) colour.emplace(colour_stats(out), reference_colour(), kEpisodeFrame, kReferenceFrame);
+      out = colour->apply(out, buffer);
+    }
+    return out;
   }
 
   const detail::ReferenceImpl& ref() const { return reference->impl(); }
@@ -158,7 +173,7 @@ Step RewardSession::push(const FrameView& frame) {
   State& s = *state_;
   validate_frame(frame);
   const bool needed = s.is_needed(s.frames_seen);
-  if (needed || s.frames_seen == 0) {  // frame 0 sets the colour match even when no clip needs it
+  if (needed || s.frames_seen == 0) {  // frame 0 sets the episode's maps even when no clip needs it
     const FrameView matched = s.as_encoded(frame, 0, s.matched);
     if (needed) s.encode(matched);
   }
@@ -167,8 +182,8 @@ Step RewardSession::push(const FrameView& frame) {
 
 Step RewardSession::push_encoded(const std::vector<float>& pooled_frame) {
   State& s = *state_;
-  RARM_CHECK(!s.options.match_colour, ErrorCode::kArgument, "push_encoded gets encoded tokens, which cannot "
-             "be colour-matched: use push() or a session without match_colour");
+  RARM_CHECK(!s.transforms_frames(), ErrorCode::kArgument, "push_encoded gets encoded tokens, which cannot "
+             "be aligned or colour-matched: use push() or a session without align_view and match_colour");
   s.encoded = detail::to_mat(pooled_frame, s.config().pooled_tokens(), s.config().encoder_dim, "pooled frame");
   return s.advance(s.is_needed(s.frames_seen) ? &s.encoded : nullptr, s.pool());
 }
@@ -179,12 +194,12 @@ std::vector<Step> RewardSession::push_all(const std::vector<FrameView>& frames) 
   // Encode every needed frame first, in batches, then step through the rollout.
   std::vector<FrameView> needed;
   std::vector<size_t> needed_index;
-  std::vector<std::vector<uint8_t>> matched(s.options.match_colour ? frames.size() : 0);
+  std::vector<std::vector<uint8_t>> matched(s.transforms_frames() ? frames.size() : 0);
   for (size_t f = 0; f < frames.size(); ++f) {
     const int64_t offset = static_cast<int64_t>(f);
     const bool used = s.is_needed(s.frames_seen + offset);
     if (!used && s.frames_seen + offset != 0) continue;
-    const FrameView frame = s.options.match_colour ? s.as_encoded(frames[f], offset, matched[f]) : frames[f];
+    const FrameView frame = s.transforms_frames() ? s.as_encoded(frames[f], offset, matched[f]) : frames[f];
     if (used) {
       needed.push_back(frame);
       needed_index.push_back(f);

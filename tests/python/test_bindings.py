@@ -364,7 +364,7 @@ def test_track_pace_reaches_the_session(reference, rollout):
     session = rarm.RewardSession(reference, track_pace=1e6, keep_scores=True)
     assert (session.track_pace, rarm.RewardSession(reference).track_pace) == (1e6, 0.0)
     assert repr(rarm.RewardSession(reference, track_pace=2.0)) == \
-        "rarm.RewardSession(mode=binary, score_every=1, track_pace=2, match_colour=False)"
+        "rarm.RewardSession(mode=binary, score_every=1, track_pace=2, match_colour=False, align_view=False)"
     assert_same_steps(session.push_all(rollout), rarm.RewardSession(reference, keep_scores=True).push_all(rollout))
     with pytest.raises(rarm.Error, match="track_pace"):
         rarm.RewardSession(reference, track_pace=-1.0)
@@ -377,13 +377,46 @@ def test_match_colour_reaches_the_session(model, reference, demo):
     relit[..., 2] -= 20
     matched = rarm.RewardSession(reference, match_colour=True, keep_scores=True)
     assert (matched.match_colour, rarm.RewardSession(reference).match_colour) == (True, False)
-    assert repr(matched) == "rarm.RewardSession(mode=binary, score_every=1, track_pace=0, match_colour=True)"
+    assert repr(matched) == \
+        "rarm.RewardSession(mode=binary, score_every=1, track_pace=0, match_colour=True, align_view=False)"
     clean = rarm.RewardSession(reference, keep_scores=True).push_all(demo)
     assert_same_steps(matched.push_all(relit), clean)
     unmatched = rarm.RewardSession(reference, keep_scores=True).push_all(relit)
     assert [step_fields(s) for s in unmatched] != [step_fields(s) for s in clean]
-    with pytest.raises(rarm.Error, match="cannot be colour-matched"):
+    with pytest.raises(rarm.Error, match="cannot be aligned or colour-matched"):
         matched.push_encoded(model.encode_frame(demo[0]))
+
+
+def striped_scene(n):
+    """n RGB frames of a square sliding across stripes a few pixels wide, which a moved camera decorrelates."""
+    y, x = np.mgrid[0:H, 0:W]
+    stripes = np.stack([128 + 60 * np.sin(x / 2.0), 128 + 50 * np.sin((x + y) / 2.5),
+                        100 + 50 * np.cos(x / 3.0 - y / 2.2)], axis=-1)
+    frames = np.repeat(stripes[None].astype(np.uint8), n, axis=0)
+    for i, frame in enumerate(frames):
+        frame[18:26, 4 + 3 * i:12 + 3 * i] = 255
+    return frames
+
+
+def test_align_view_reaches_the_session(model):
+    # The alignment itself is tested in C++ (test_view_align); here: the option arrives. The scene filmed by a
+    # camera moved 3 pixels left scores, aligned, closer to the scene itself; the scene itself is not moved.
+    scene = striped_scene(14)
+    moved = np.pad(scene[:, :, 3:], ((0, 0), (0, 0), (0, 3), (0, 0)), mode="edge")
+    reference = rarm.Reference.from_frames(scene, model)
+
+    def scores(frames, **options):
+        steps = rarm.RewardSession(reference, keep_scores=True, **options).push_all(frames)
+        return np.array([s.scores for s in steps if s.scored])
+
+    aligned = rarm.RewardSession(reference, align_view=True)
+    assert (aligned.align_view, rarm.RewardSession(reference).align_view) == (True, False)
+    assert repr(aligned).endswith("match_colour=False, align_view=True)")
+    clean = scores(scene)
+    assert np.array_equal(scores(scene, align_view=True), clean)
+    assert np.abs(scores(moved, align_view=True) - clean).sum() < 0.5 * np.abs(scores(moved) - clean).sum()
+    with pytest.raises(rarm.Error, match="cannot be aligned"):
+        aligned.push_encoded(model.encode_frame(scene[0]))
 
 
 def test_score_every(reference, rollout):

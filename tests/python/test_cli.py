@@ -267,6 +267,43 @@ def test_match_colour_undoes_a_change_of_light_in_score_and_eval(tmp_path):
     assert metrics() != expected
 
 
+def test_align_view_undoes_a_moved_camera_in_score_and_eval(tmp_path):
+    # Stripes a few pixels wide with a square sliding across, as PNGs, and the same filmed by a camera moved 3
+    # pixels left (the uncovered column repeats the edge). Aligned, the moved rollout's similarity rewards come
+    # closer to the reference's own; the reference itself is left as it is, in `score` and in `eval`.
+    y, x = np.mgrid[0:48, 0:64]
+    stripes = np.stack([128 + 60 * np.sin(x / 2.0), 128 + 50 * np.sin((x + y) / 2.5),
+                        100 + 50 * np.cos(x / 3.0 - y / 2.2)], axis=-1).astype(np.uint8)
+    reference, moved = tmp_path / "reference", tmp_path / "moved"
+    reference.mkdir()
+    moved.mkdir()
+    for t in range(10):
+        rgb = stripes.copy()
+        rgb[18:26, 4 + 3 * t:12 + 3 * t] = 255
+        cv2.imwrite(str(reference / f"{t:03d}.png"), rgb[..., ::-1])
+        shifted = np.pad(rgb[:, 3:], ((0, 0), (0, 3), (0, 0)), mode="edge")
+        cv2.imwrite(str(moved / f"{t:03d}.png"), shifted[..., ::-1])
+
+    def rewards(rollout, *extra):
+        out = tmp_path / "steps.csv"
+        run("score", "--reference", reference, "--rollout", rollout, "--model", MODEL, "--threads", 1, "--quiet",
+            "--mode", "similarity", "--out", out, *extra)
+        return np.array([float(row["reward"]) for row in read_csv(out)])
+
+    clean = rewards(reference)
+    assert np.array_equal(rewards(reference, "--align-view"), clean)
+    assert np.abs(rewards(moved, "--align-view") - clean).sum() < 0.5 * np.abs(rewards(moved) - clean).sum()
+
+    def metrics(rollout, *extra):
+        run("eval", "--reference", reference, "--successes", rollout, "--failures", rollout, "--model", MODEL,
+            "--quiet", "--no-audit", "--baselines", "pixels", "--modes", "similarity", "--json", tmp_path / "r.json",
+            *extra)
+        return [t["modes"] for t in json.loads((tmp_path / "r.json").read_text())["tasks"]]
+
+    assert metrics(reference, "--align-view") == metrics(reference)
+    assert metrics(moved, "--align-view") != metrics(moved)
+
+
 def test_compare(videos, tmp_path):
     heatmap = tmp_path / "matrix.png"
     result = run("compare", "--reference", videos["reference"], "--rollout", videos["rollout"],

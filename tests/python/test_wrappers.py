@@ -130,10 +130,11 @@ def test_reset_starts_a_new_session_episode(reference):
 
 
 def test_session_options_reach_every_wrapper_session(reference):
-    wrapper = rarm.RewardWrapper(FakeEnv(5), reference, track_pace=2.0, match_colour=True)
-    vector = rarm.VectorRewardWrapper(FakeVectorEnv(LENGTHS), reference, track_pace=2.0, match_colour=True)
+    options = dict(track_pace=2.0, match_colour=True, align_view=True)
+    wrapper = rarm.RewardWrapper(FakeEnv(5), reference, **options)
+    vector = rarm.VectorRewardWrapper(FakeVectorEnv(LENGTHS), reference, **options)
     for session in [wrapper.session, *vector.sessions]:
-        assert (session.track_pace, session.match_colour) == (2.0, True)
+        assert (session.track_pace, session.match_colour, session.align_view) == (2.0, True, True)
 
 
 def test_reset_returns_the_env_result(reference):

@@ -1,0 +1,24 @@
+// SPDX-License-Identifier: Apache-2.0
+// A comparator whose rollouts are first aligned to each reference's view (rarm/view_align.h) and/or
+// colour-matched to it (rarm/colour_match.h), as a RewardSession with SessionOptions::align_view and
+// match_colour treats them; for `rarm eval --align-view` and `--match-colour`.
+#pragma once
+
+#include "comparator.h"
+
+namespace rarm::eval {
+
+/// Which of a session's per-episode maps to apply to every rollout.
+struct RolloutMatching {
+  bool align_view = false;
+  bool match_colour = false;
+
+  bool any() const { return align_view || match_colour; }
+};
+
+/// `inner` with every rollout aligned, then colour-matched, to each reference before it is scored against that
+/// reference, as `matching` asks. With several references each rollout is then scored once per reference, so
+/// it costs that many times the scoring.
+Comparator matched_to_reference(Comparator inner, RolloutMatching matching);
+
+}  // namespace rarm::eval

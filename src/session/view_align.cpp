@@ -1,0 +1,144 @@
+// SPDX-License-Identifier: Apache-2.0
+#include "rarm/view_align.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include <opencv2/imgproc.hpp>
+#include <opencv2/video/tracking.hpp>
+
+#include "util/check.h"
+
+namespace rarm {
+namespace {
+
+constexpr int kPyramidLevels = 3;  // 128, 64 and 32 pixels: the coarse levels catch moves of several pixels
+// Below this standard deviation of grey levels (1 level of 255) a frame has nothing to correlate.
+constexpr double kMinGreyDeviation = 1.0 / 255.0;
+
+cv::Mat as_mat(const FrameView& f) {
+  const size_t stride = f.row_stride ? f.row_stride : static_cast<size_t>(f.width) * 3;
+  return cv::Mat(f.height, f.width, CV_8UC3, const_cast<uint8_t*>(f.data), stride);
+}
+
+cv::Mat as_mat(const AlignmentImage& image) {
+  return cv::Mat(kAlignmentSize, kAlignmentSize, CV_32F, const_cast<float*>(image.grey().data()));
+}
+
+// Zero-mean normalised correlation of two images of one size.
+double correlation(const cv::Mat& a, const cv::Mat& b) {
+  cv::Scalar mean_a, dev_a, mean_b, dev_b;
+  cv::meanStdDev(a, mean_a, dev_a);
+  cv::meanStdDev(b, mean_b, dev_b);
+  const double n = static_cast<double>(a.total());
+  return ((a - mean_a[0]).dot(b - mean_b[0]) / n) / (dev_a[0] * dev_b[0]);
+}
+
+void check_contrast(const AlignmentImage& image, const char* name) {
+  cv::Scalar mean, deviation;
+  cv::meanStdDev(as_mat(image), mean, deviation);
+  RARM_CHECK(deviation[0] >= kMinGreyDeviation, ErrorCode::kArgument, "view alignment: ", name,
+             " has no contrast (grey-level standard deviation ", deviation[0] * 255, " of 255 < 1), so no view "
+             "can be matched to it");
+}
+
+// The map from normalised coordinates (0…1 across the frame) to the pixel coordinates of a `width` × `height`
+// image, pixel centres at integers.
+cv::Matx33d to_pixels(double width, double height) { return {width, 0, -0.5, 0, height, -0.5, 0, 0, 1}; }
+
+// ECC on a pyramid: the map from reference to rollout coordinates at full working size.
+cv::Matx33d search(const cv::Mat& reference, const cv::Mat& rollout) {
+  std::vector<cv::Mat> refs{reference}, rolls{rollout};
+  for (int l = 1; l < kPyramidLevels; ++l) {
+    refs.emplace_back();
+    rolls.emplace_back();
+    cv::pyrDown(refs[l - 1], refs[l]);
+    cv::pyrDown(rolls[l - 1], rolls[l]);
+  }
+  cv::Matx33d map = cv::Matx33d::eye();
+  const cv::TermCriteria criteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 100, 1e-6);
+  for (int l = kPyramidLevels - 1; l >= 0; --l) {
+    const double scale = std::ldexp(1.0, -l);
+    const cv::Matx33d down(scale, 0, 0, 0, scale, 0, 0, 0, 1);
+    cv::Mat level_map(down * map * down.inv());
+    level_map.convertTo(level_map, CV_32F);
+    cv::findTransformECC(refs[l], rolls[l], level_map, cv::MOTION_HOMOGRAPHY, criteria, cv::noArray(), 3);
+    level_map.convertTo(level_map, CV_64F);
+    map = down.inv() * cv::Matx33d(level_map) * down;
+  }
+  return map;
+}
+
+}  // namespace
+
+AlignmentImage::AlignmentImage(const FrameView& frame) {
+  validate_frame(frame);
+  cv::Mat grey, resized;
+  cv::cvtColor(as_mat(frame), grey, frame.format == PixelFormat::kRGB ? cv::COLOR_RGB2GRAY : cv::COLOR_BGR2GRAY);
+  const bool grows = frame.width < kAlignmentSize || frame.height < kAlignmentSize;
+  cv::resize(grey, resized, cv::Size(kAlignmentSize, kAlignmentSize), 0, 0,
+             grows ? cv::INTER_LINEAR : cv::INTER_AREA);
+  grey_.resize(static_cast<size_t>(kAlignmentSize) * kAlignmentSize);
+  resized.convertTo(as_mat(*this), CV_32F, 1.0 / 255.0);
+}
+
+ViewAlignment::ViewAlignment(const AlignmentImage& rollout, const AlignmentImage& reference,
+                             const char* rollout_name) {
+  check_contrast(rollout, rollout_name);
+  check_contrast(reference, "the reference's first frame");
+  const cv::Mat ref = as_mat(reference), roll = as_mat(rollout);
+  before_ = after_ = correlation(ref, roll);
+  cv::Matx33d map;
+  try {
+    map = search(ref, roll);
+  } catch (const cv::Exception& e) {
+    if (e.code != cv::Error::StsNoConv) fail(ErrorCode::kInternal, "view alignment: ", e.what());
+    return;  // no map found: the view stays as it is
+  }
+  for (double v : map.val) {
+    if (!std::isfinite(v)) return;
+  }
+  cv::Mat seen;
+  cv::warpPerspective(roll, seen, map, roll.size(), cv::INTER_LINEAR | cv::WARP_INVERSE_MAP, cv::BORDER_REPLICATE);
+  const double after = correlation(ref, seen);
+  if (after - before_ < kMinAlignmentGain) return;
+  moves_ = true;
+  after_ = after;
+  const cv::Matx33d pixels = to_pixels(kAlignmentSize, kAlignmentSize);
+  const cv::Matx33d normalised = pixels.inv() * map * pixels;
+  for (int i = 0; i < 9; ++i) homography_[i] = normalised.val[i] / normalised.val[8];
+}
+
+FrameView ViewAlignment::apply(const FrameView& frame, std::vector<uint8_t>& out) const {
+  validate_frame(frame);
+  if (!moves_) return frame;
+  const size_t packed = static_cast<size_t>(frame.width) * 3;
+  out.resize(packed * frame.height);
+  const cv::Matx33d pixels = to_pixels(frame.width, frame.height);
+  const cv::Matx33d map = pixels * cv::Matx33d(homography_.data()) * pixels.inv();
+  // Bilinear sampling written out rather than cv::warpPerspective, which allocates on every call: a session's
+  // push allocates nothing once warm. Points outside the frame take the nearest edge pixel's value.
+  const size_t stride = frame.row_stride ? frame.row_stride : packed;
+  const double right = frame.width - 1, bottom = frame.height - 1;
+  for (int y = 0; y < frame.height; ++y) {
+    uint8_t* row = out.data() + static_cast<size_t>(y) * packed;
+    for (int x = 0; x < frame.width; ++x) {
+      const double w = map(2, 0) * x + map(2, 1) * y + map(2, 2);
+      const double sx = std::clamp((map(0, 0) * x + map(0, 1) * y + map(0, 2)) / w, 0.0, right);
+      const double sy = std::clamp((map(1, 0) * x + map(1, 1) * y + map(1, 2)) / w, 0.0, bottom);
+      const int x0 = static_cast<int>(sx), y0 = static_cast<int>(sy);
+      const int x1 = std::min(x0 + 1, frame.width - 1), y1 = std::min(y0 + 1, frame.height - 1);
+      const double fx = sx - x0, fy = sy - y0;
+      const uint8_t* top = frame.data + static_cast<size_t>(y0) * stride;
+      const uint8_t* low = frame.data + static_cast<size_t>(y1) * stride;
+      for (int c = 0; c < 3; ++c) {
+        const double upper = (1 - fx) * top[3 * x0 + c] + fx * top[3 * x1 + c];
+        const double lower = (1 - fx) * low[3 * x0 + c] + fx * low[3 * x1 + c];
+        row[3 * x + c] = static_cast<uint8_t>(std::lround((1 - fy) * upper + fy * lower));
+      }
+    }
+  }
+  return FrameView{out.data(), frame.width, frame.height, 0, frame.format};
+}
+
+}  // namespace rarm
