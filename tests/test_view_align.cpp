@@ -226,8 +226,12 @@ class AlignedSessionTest : public ::testing::Test {
 // it is pushed; a reset lets the next episode's first frame set a new alignment.
 TEST_F(AlignedSessionTest, AlignedReplayScoresAsTheReference) {
   RewardSession clean(reference_, plain_), unaligned(reference_, plain_), aligned(reference_, aligning_);
+  EXPECT_EQ(aligned.view_alignment(), nullptr);
   const std::vector<Step> expected = push_each(clean, clean_);
   const std::vector<Step> with = push_each(aligned, moved_);
+  ASSERT_NE(aligned.view_alignment(), nullptr);
+  EXPECT_TRUE(aligned.view_alignment()->moves());
+  EXPECT_EQ(clean.view_alignment(), nullptr);
   const double without = score_distance(push_each(unaligned, moved_), expected);
   EXPECT_GT(without, 0.0);
   // Not 0: resampling, and the edges the moved camera did not see, which repeat its edge pixels.
@@ -249,7 +253,9 @@ TEST_F(AlignedSessionTest, AlignedReplayScoresAsTheReference) {
 
   // The next episode is filmed by the reference's camera again: nothing is moved, so the scores are exact.
   aligned.reset();
+  EXPECT_EQ(aligned.view_alignment(), nullptr);
   EXPECT_EQ(score_distance(push_each(aligned, clean_), expected), 0.0);
+  EXPECT_FALSE(aligned.view_alignment()->moves());
 }
 
 TEST_F(AlignedSessionTest, AligningAndColourMatchingTogether) {

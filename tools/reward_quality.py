@@ -22,8 +22,9 @@ Steps (all outputs under runs/reward-quality/, the page and its plots under docs
      task in turn is the reference, so a task's metrics are means over 11 references, not one draw;
   9. `rarm eval --track-pace` (match tracking, beyond the paper) of the shipped model and the pixel baseline:
      the test split with its given references, and both splits with every reference in turn;
- 10. `rarm eval --match-colour` (colour matching, beyond the paper): the perturbations of step 5 again, and the
-     test split's clean rollouts tracked as in step 9, each rollout colour-matched to its reference;
+ 10. `rarm eval --match-colour` (colour matching, beyond the paper) and `--align-view --match-colour` (view
+     alignment too): the perturbations of step 5 again, and the test split's clean rollouts tracked as in step
+     9, each rollout matched to its reference;
  11. the page.
 Every comparator runs through the same gate: the learned ones with the shipped model's default slack, the
 pixel baseline with the slack the same rule chose for it (both in spread units).
@@ -223,52 +224,58 @@ def tracking_section(name: str, comparators: list[str], pace: float, untracked: 
     return lines
 
 
-def perturbed_section(perturbed: list[dict], matched: list[dict], score_every: int) -> list[str]:
+def perturbed_section(perturbed: list[dict], mapped: list[list[dict]], score_every: int) -> list[str]:
     """Binary means over the tasks on the perturbation subset, each cell as the paper scores it / with the
-    rollouts colour-matched to the reference; the subset's clean rollouts first."""
+    rollouts colour-matched to the reference / aligned to its view and colour-matched (`mapped`: those two
+    runs' results); the subset's clean rollouts first."""
     lines = ["", f"## Perturbed rollouts (binary; first 3 successes and 3 failures of each task, one scored step in "
              f"{score_every}; mean over tasks)", "",
              "Each cell is the paper's scoring / the same with every rollout colour-matched to its reference first "
              "(`--match-colour`, beyond the paper: the per-channel gain and offset that give the rollout's first frame "
-             "the reference's first frame's mean and spread, applied to all its frames). A change of light or white "
-             "balance over the whole frame is what it undoes; a local change (glare, an occluder) or a change of "
-             "viewpoint it cannot undo.", "",
-             "| perturbation | comparator | " + " | ".join(f"{h} (paper / matched)" for _, h in METRICS) + " |",
-             "|---|---|" + "---|" * len(METRICS)]
+             "the reference's first frame's mean and spread, applied to all its frames) / with every rollout also "
+             "aligned to the reference's view before that (`--align-view --match-colour`, beyond the paper: the "
+             "perspective map that best lays the rollout's first frame over the reference's, kept where it raises "
+             "their correlation by 0.05 or more). Colour matching undoes a change of light or white balance over the "
+             "whole frame, alignment a moved camera; a local change (glare, an occluder) neither undoes.", "",
+             "| perturbation | comparator | " + " | ".join(f"{h} (paper / matched / aligned)" for _, h in METRICS)
+             + " |", "|---|---|" + "---|" * len(METRICS)]
     means = [r for r in perturbed if r["task"] == "mean"]
-    matched_means = {r["comparator"]: r for r in matched if r["task"] == "mean"}
+    mapped_means = [{r["comparator"]: r for r in results if r["task"] == "mean"} for results in mapped]
     if not means:
         lines.append("| not measured in this run (`--no-perturb`) | | " + " | " * len(METRICS))
-
-    def cells(before: dict, after: dict | None) -> str:
-        return " | ".join(f"{fmt(before.get(k))} / {fmt(after.get(k)) if after else '—'}" for k, _ in METRICS)
 
     def condition(result: dict | None, p: str) -> dict | None:
         binary = result["modes"]["binary"] if result else None
         return None if binary is None else binary["clean"] if p == "clean" else binary["perturbed"][p]
 
+    def cell(metrics: dict | None, key: str) -> str:
+        return fmt(metrics.get(key)) if metrics else "—"
+
     for p in ["clean", *(means[0]["modes"]["binary"]["perturbed"] if means else [])]:
         for r in means:
-            after = condition(matched_means.get(r["comparator"]), p)
-            lines.append(f"| {p} | {r['comparator']} | {cells(condition(r, p), after)} |")
+            runs = [condition(r, p)] + [condition(m.get(r["comparator"]), p) for m in mapped_means]
+            lines.append(f"| {p} | {r['comparator']} | "
+                         + " | ".join(" / ".join(cell(run, k) for run in runs) for k, _ in METRICS) + " |")
     return lines
 
 
-def colour_tracking_section(name: str, pace: float, tracked, matched) -> list[str]:
-    """The clean test split tracked at `pace`, without and with colour matching: what matching costs where the
-    rollouts already look like the reference."""
-    lines = ["", f"## Colour matching on clean rollouts (test split, given references, `--track-pace {pace:g}`)", "",
-             "The benchmark's rollouts share the reference's camera and light, so colour matching should change "
-             "little here: each cell is tracked / tracked and colour-matched, mean over the four tasks.", "",
-             "| reward | comparator | " + " | ".join(f"{h} (tracked / + matched)" for _, h in SPLIT_KEYS) + " |",
-             "|---|---|" + "---|" * len(SPLIT_KEYS)]
+def frame_maps_section(name: str, pace: float, tracked, matched, aligned) -> list[str]:
+    """The clean test split tracked at `pace`, without and with colour matching, and with view alignment too:
+    what the maps cost where the rollouts already look like the reference."""
+    lines = ["", f"## Colour matching and view alignment on clean rollouts (test split, given references, "
+             f"`--track-pace {pace:g}`)", "",
+             "The benchmark's rollouts share the reference's camera and light, so the maps should change little "
+             "here: each cell is tracked / tracked and colour-matched / tracked, aligned and colour-matched, mean "
+             "over the four tasks.", "",
+             "| reward | comparator | " + " | ".join(f"{h} (tracked / + matched / + aligned)" for _, h in SPLIT_KEYS)
+             + " |", "|---|---|" + "---|" * len(SPLIT_KEYS)]
     for mode in ("binary", "ungated"):
         for c in ("pixels", name):
-            before, after = tracked(c, mode), matched(c, mode)
+            runs = [tracked(c, mode), matched(c, mode), aligned(c, mode)]
             lines.append(f"| {mode} | {c} | " + " | ".join(
-                f"{fmt(before.get(k))} / {fmt(after.get(k))}" for k, _ in SPLIT_KEYS) + " |")
-    lines += ["", f"`{name}` tracked and colour-matched (binary), test split with its given references:"]
-    lines += verdict(matched(name, "binary"), matched("pixels", "binary"))
+                " / ".join(fmt(run.get(k)) for run in runs) for k, _ in SPLIT_KEYS) + " |")
+    lines += ["", f"`{name}` tracked, aligned and colour-matched (binary), test split with its given references:"]
+    lines += verdict(aligned(name, "binary"), aligned("pixels", "binary"))
     return lines
 
 
@@ -404,14 +411,18 @@ def main() -> None:
             rotate = ["--rotate-references"] if key.startswith("rotated") else []
             run([rarm, "eval", "--benchmark", path, *tracking, *rotate, "--json", out, *clean_every, *common])
 
-    colour_matched = {"perturbed": work / "perturbed-matched.json", "tracked": work / "tracked-matched-test.json"}
-    if not args.no_perturb and not (args.skip_done and colour_matched["perturbed"].exists()):
-        run([rarm, "eval", "--benchmark", subset, "--model", model, "--baselines", "pixels",
-             "--pixel-slack", pixel_slack, "--perturb", "all", "--modes", "binary", "--no-audit", "--match-colour",
-             "--json", colour_matched["perturbed"], "--score-every", args.perturb_score_every, *common])
-    if not (args.skip_done and colour_matched["tracked"].exists()):
-        run([rarm, "eval", "--benchmark", manifest, *tracking, "--match-colour", "--json", colour_matched["tracked"],
-             *clean_every, *common])
+    maps = {"matched": ["--match-colour"], "aligned": ["--align-view", "--match-colour"]}
+    mapped = {}
+    for label, flags in maps.items():
+        mapped[f"perturbed-{label}"] = work / f"perturbed-{label}.json"
+        if not args.no_perturb and not (args.skip_done and mapped[f"perturbed-{label}"].exists()):
+            run([rarm, "eval", "--benchmark", subset, "--model", model, "--baselines", "pixels",
+                 "--pixel-slack", pixel_slack, "--perturb", "all", "--modes", "binary", "--no-audit", *flags,
+                 "--json", mapped[f"perturbed-{label}"], "--score-every", args.perturb_score_every, *common])
+        mapped[f"tracked-{label}"] = work / f"tracked-{label}-test.json"
+        if not (args.skip_done and mapped[f"tracked-{label}"].exists()):
+            run([rarm, "eval", "--benchmark", manifest, *tracking, *flags, "--json", mapped[f"tracked-{label}"],
+                 *clean_every, *common])
 
     write_page(json.loads(clean.read_text())["tasks"], adapted_results,
                [] if args.no_perturb else json.loads(perturbed.read_text())["tasks"], name, slack, unit,
@@ -419,8 +430,8 @@ def main() -> None:
                json.loads(validation.read_text())["tasks"],
                {split: json.loads(path.read_text())["tasks"] for split, path in rotated.items()},
                {key: json.loads(path.read_text())["tasks"] for key, path in tracked.items()},
-               {key: json.loads(path.read_text())["tasks"] for key, path in colour_matched.items()
-                if not (args.no_perturb and key == "perturbed")})
+               {key: json.loads(path.read_text())["tasks"] for key, path in mapped.items()
+                if not (args.no_perturb and key.startswith("perturbed"))})
 
 
 def score_rollouts(rarm: pathlib.Path, model: pathlib.Path, manifest: pathlib.Path, out: pathlib.Path,
@@ -493,7 +504,7 @@ def choose_pixel_slack(rarm: pathlib.Path, sim: pathlib.Path, model: pathlib.Pat
 def write_page(clean: list[dict], adapted: list[dict], perturbed: list[dict], name: str, slack: float, unit: str,
                pixel_slack: float, args, work: pathlib.Path, docs: pathlib.Path,
                by_mode: list[dict], validation: list[dict], rotated: dict[str, list[dict]],
-               tracked: dict[str, list[dict]], colour_matched: dict[str, list[dict]]) -> None:
+               tracked: dict[str, list[dict]], mapped: dict[str, list[dict]]) -> None:
     tasks = [r["task"] for r in clean if r["task"] != "mean" and r["comparator"] == name]
     comparators = list(dict.fromkeys(r["comparator"] for r in clean))
     order = [c for c in comparators if c == "pixels"] + [c for c in comparators if c.endswith("untrained")] + [name]
@@ -565,9 +576,10 @@ def write_page(clean: list[dict], adapted: list[dict], perturbed: list[dict], na
             a = r["modes"]["binary"]["audit"]
             lines.append(f"| {r['task']} | {r['comparator']} | {fmt(a['frozen'])} | {fmt(a['shuffled'])} | "
                          f"{fmt(a['reversed_reference'])} | {fmt(a['other_task'])} |")
-    lines += perturbed_section(perturbed, colour_matched.get("perturbed", []), args.perturb_score_every)
-    lines += colour_tracking_section(name, args.track_pace, means_on(tracked["test"]),
-                                     means_on(colour_matched["tracked"]))
+    lines += perturbed_section(perturbed, [mapped.get("perturbed-matched", []), mapped.get("perturbed-aligned", [])],
+                               args.perturb_score_every)
+    lines += frame_maps_section(name, args.track_pace, means_on(tracked["test"]), means_on(mapped["tracked-matched"]),
+                                means_on(mapped["tracked-aligned"]))
     lines += ["", f"## Which failures are paid (`{name}`, binary)", "",
               f"`rarm score` of each rollout with the settings above; a failure's reward over its task's mean "
               f"success reward (1 = paid like a success). The failure modes are the benchmark's scripted "

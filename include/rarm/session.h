@@ -101,6 +101,9 @@ class RewardSession {
   /// Frames of this episode that went through the encoder, or came encoded, and that a scored clip uses.
   int64_t frames_encoded() const noexcept;
   const SessionOptions& options() const noexcept;
+  /// With `align_view`, the map this episode's first frame set (moves() false where the view is kept as it
+  /// was); null before the episode's first frame or without `align_view`.
+  const ViewAlignment* view_alignment() const noexcept;
   const Reference& reference() const noexcept;
   const std::shared_ptr<const Reference>& reference_ptr() const noexcept;
 

@@ -19,8 +19,9 @@ namespace rarm {
 constexpr int kAlignmentSize = 128;
 
 /// The least gain in correlation with the reference's first frame that makes an alignment worth using. On the
-/// validation split of `rarm-sim benchmark` the rollouts, filmed by the reference's camera, gain at most 0.019
-/// (their objects and arm are elsewhere); under the benchmark's perspective warp they gain at least 0.30.
+/// validation split of `rarm-sim benchmark` the rollouts, filmed by the reference's camera, gain at most 0.012
+/// (their objects and arm are elsewhere; the most is from a last frame, where a reversed rollout starts); under
+/// the benchmark's perspective warp they gain at least 0.27.
 constexpr double kMinAlignmentGain = 0.05;
 
 /// One frame as alignment sees it: grey levels in [0, 1], kAlignmentSize × kAlignmentSize, row-major.
@@ -47,7 +48,8 @@ class ViewAlignment {
 
   /// Whether apply() changes frames.
   bool moves() const noexcept { return moves_; }
-  /// Correlation of the two first frames as they are, and with the rollout's seen through the map found.
+  /// Correlation of the two first frames as they are, and with the rollout's seen through the map found, kept
+  /// or not (the same as before where the search did not converge).
   double correlation_before() const noexcept { return before_; }
   double correlation_after() const noexcept { return after_; }
   /// Row-major 3×3 map from the reference's to the rollout's coordinates, in units of the frame's width and

@@ -208,6 +208,25 @@ void bind_session(py::module_& module) {
                                const ExclusiveUse exclusive({&s});
                                return s.session.frames_seen();
                              })
+      .def_property_readonly(
+          "view_alignment",
+          [](PySession& s) -> py::object {
+            const ExclusiveUse exclusive({&s});
+            const ViewAlignment* alignment = s.session.view_alignment();
+            if (!alignment) return py::none();
+            py::dict out;
+            out["moves"] = alignment->moves();
+            out["correlation_before"] = alignment->correlation_before();
+            out["correlation_after"] = alignment->correlation_after();
+            out["homography"] = take_as_array(std::vector<double>(alignment->homography().begin(),
+                                                                  alignment->homography().end()), {3, 3});
+            return std::move(out);
+          },
+          "With align_view, after the episode's first frame: a dict of `moves` (whether frames are resampled), "
+          "`correlation_before` and `correlation_after` (of the first frame with the reference's, as it is and "
+          "through the map found) and `homography` (3×3 float64, reference to rollout coordinates in units of the "
+          "frame's width and height; the identity when nothing moves). None before the first frame or without "
+          "align_view.")
       .def_property_readonly("reference", [](const PySession& s) { return s.reference; })
       .def_property_readonly("mode", [](const PySession& s) { return reward_mode_name(options_of(s).mode); })
       .def_property_readonly("score_every", [](const PySession& s) { return options_of(s).score_every; })

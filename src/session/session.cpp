@@ -280,6 +280,9 @@ float RewardSession::progress() const noexcept { return state_->gate.progress();
 int64_t RewardSession::frames_seen() const noexcept { return state_->frames_seen; }
 int64_t RewardSession::frames_encoded() const noexcept { return state_->frames_encoded; }
 const SessionOptions& RewardSession::options() const noexcept { return state_->options; }
+const ViewAlignment* RewardSession::view_alignment() const noexcept {
+  return state_->frames_seen > 0 && state_->view ? &*state_->view : nullptr;
+}
 const Reference& RewardSession::reference() const noexcept { return *state_->reference; }
 const std::shared_ptr<const Reference>& RewardSession::reference_ptr() const noexcept {
   return state_->reference;

@@ -100,10 +100,9 @@ ViewAlignment::ViewAlignment(const AlignmentImage& rollout, const AlignmentImage
   }
   cv::Mat seen;
   cv::warpPerspective(roll, seen, map, roll.size(), cv::INTER_LINEAR | cv::WARP_INVERSE_MAP, cv::BORDER_REPLICATE);
-  const double after = correlation(ref, seen);
-  if (after - before_ < kMinAlignmentGain) return;
+  after_ = correlation(ref, seen);
+  if (after_ - before_ < kMinAlignmentGain) return;
   moves_ = true;
-  after_ = after;
   const cv::Matx33d pixels = to_pixels(kAlignmentSize, kAlignmentSize);
   const cv::Matx33d normalised = pixels.inv() * map * pixels;
   for (int i = 0; i < 9; ++i) homography_[i] = normalised.val[i] / normalised.val[8];

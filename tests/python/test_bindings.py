@@ -412,6 +412,18 @@ def test_align_view_reaches_the_session(model):
     aligned = rarm.RewardSession(reference, align_view=True)
     assert (aligned.align_view, rarm.RewardSession(reference).align_view) == (True, False)
     assert repr(aligned).endswith("match_colour=False, align_view=True)")
+    assert aligned.view_alignment is None
+    aligned.push(moved[0])
+    found = aligned.view_alignment
+    assert found["moves"] and found["correlation_after"] - found["correlation_before"] >= 0.05
+    # The scene moved left by 3 of its 64 columns: the reference's point x is at x − 3/64 in the rollout.
+    assert found["homography"].shape == (3, 3)
+    assert found["homography"][0, 2] / found["homography"][2, 2] == pytest.approx(-3 / W, abs=0.01)
+    aligned.reset()
+    assert aligned.view_alignment is None
+    aligned.push(scene[0])
+    assert not aligned.view_alignment["moves"]
+    assert np.array_equal(aligned.view_alignment["homography"], np.eye(3))
     clean = scores(scene)
     assert np.array_equal(scores(scene, align_view=True), clean)
     assert np.abs(scores(moved, align_view=True) - clean).sum() < 0.5 * np.abs(scores(moved) - clean).sum()

@@ -2,7 +2,7 @@
 """tools/reward_quality.py's tables: rewards by failure mode, test split beside validation split, all references
 beside the given one, match tracking beside the paper's rule, perturbations and clean rollouts without and with
 colour matching (hand-made rows)."""
-from reward_quality import (colour_tracking_section, failure_mode_table, perturbed_section, reference_spread,
+from reward_quality import (failure_mode_table, frame_maps_section, perturbed_section, reference_spread,
                             rotated_section, tracking_section, validation_section)
 
 
@@ -112,30 +112,40 @@ def means_row(comparator, clean, perturbed):
     return {"task": "mean", "comparator": comparator, "modes": {"binary": {"clean": clean, "perturbed": perturbed}}}
 
 
-def test_perturbed_section_sets_the_colour_matched_metrics_beside_the_papers():
+def test_perturbed_section_sets_the_mapped_metrics_beside_the_papers():
     def metrics(voc, ratio=None):
         return {"voc": voc, "reversed_voc": -0.4, "progress_voc": 0.7, "failure_success_ratio": ratio, "auc": 0.5}
 
-    paper = [means_row("model", metrics(0.6, 0.7), {"colour-shift": metrics(0.0), "glare": metrics(0.0)}),
+    paper = [means_row("model", metrics(0.6, 0.7), {"colour-shift": metrics(0.0), "warp": metrics(0.0)}),
              {"task": "a", "comparator": "model", "modes": {}},  # per-task rows are not shown
-             means_row("pixels", metrics(0.1, 2.0), {"colour-shift": metrics(0.0), "glare": metrics(0.0)})]
-    matched = [means_row("model", metrics(0.58, 0.72), {"colour-shift": metrics(0.55, 0.8), "glare": metrics(0.1)})]
-    lines = perturbed_section(paper, matched, 10)
-    assert "| clean | model | 0.60 / 0.58 | -0.40 / -0.40 | 0.70 / 0.70 | 0.70 / 0.72 | 0.50 / 0.50 |" in lines
-    assert "| colour-shift | model | 0.00 / 0.55 | -0.40 / -0.40 | 0.70 / 0.70 | — / 0.80 | 0.50 / 0.50 |" in lines
-    # A comparator the matched run did not score gets dashes on the matched side.
-    assert "| glare | pixels | 0.00 / — | -0.40 / — | 0.70 / — | — / — | 0.50 / — |" in lines
+             means_row("pixels", metrics(0.1, 2.0), {"colour-shift": metrics(0.0), "warp": metrics(0.0)})]
+    matched = [means_row("model", metrics(0.58, 0.72), {"colour-shift": metrics(0.55, 0.8), "warp": metrics(0.1)})]
+    aligned = [means_row("model", metrics(0.57, 0.73), {"colour-shift": metrics(0.54, 0.8), "warp": metrics(0.5, 0.6)}),
+               means_row("pixels", metrics(0.2, 1.5), {"colour-shift": metrics(0.1), "warp": metrics(0.15)})]
+    lines = perturbed_section(paper, [matched, aligned], 10)
+    assert ("| clean | model | 0.60 / 0.58 / 0.57 | -0.40 / -0.40 / -0.40 | 0.70 / 0.70 / 0.70 | 0.70 / 0.72 / 0.73 | "
+            "0.50 / 0.50 / 0.50 |") in lines
+    assert ("| warp | model | 0.00 / 0.10 / 0.50 | -0.40 / -0.40 / -0.40 | 0.70 / 0.70 / 0.70 | — / — / 0.60 | "
+            "0.50 / 0.50 / 0.50 |") in lines
+    # A comparator a run did not score gets dashes in that run's place.
+    assert ("| warp | pixels | 0.00 / — / 0.15 | -0.40 / — / -0.40 | 0.70 / — / 0.70 | — / — / — | "
+            "0.50 / — / 0.50 |") in lines
     assert not any(line.startswith("| clean | a") for line in lines)
-    assert perturbed_section([], [], 10)[-1].startswith("| not measured in this run")
+    assert perturbed_section([], [[], []], 10)[-1].startswith("| not measured in this run")
 
 
-def test_colour_tracking_section_sets_the_matched_means_beside_the_tracked():
+def test_frame_maps_section_sets_the_mapped_means_beside_the_tracked():
     def means(voc, ratio):
         return {"voc": voc, "reversed_voc": -0.5, "progress_voc": 0.9, "failure_success_ratio": ratio, "auc": 0.6}
 
     tracked = {"model": means(0.76, 0.78), "pixels": means(0.20, 1.20)}
     matched = {"model": means(0.74, 0.80), "pixels": means(0.25, 1.10)}
-    lines = colour_tracking_section("model", 2.0, lambda c, mode: tracked[c], lambda c, mode: matched[c])
-    assert "| binary | model | 0.76 / 0.74 | -0.50 / -0.50 | 0.78 / 0.80 | 0.60 / 0.60 |" in lines
-    assert "| ungated | pixels | 0.20 / 0.25 | -0.50 / -0.50 | 1.20 / 1.10 | 0.60 / 0.60 |" in lines
-    assert "- voc 0.74 (target >= 0.8): missed" in lines
+    aligned = {"model": means(0.73, 0.81), "pixels": means(0.26, 1.00)}
+    lines = frame_maps_section("model", 2.0, lambda c, mode: tracked[c], lambda c, mode: matched[c],
+                               lambda c, mode: aligned[c])
+    assert ("| binary | model | 0.76 / 0.74 / 0.73 | -0.50 / -0.50 / -0.50 | 0.78 / 0.80 / 0.81 | "
+            "0.60 / 0.60 / 0.60 |") in lines
+    assert ("| ungated | pixels | 0.20 / 0.25 / 0.26 | -0.50 / -0.50 / -0.50 | 1.20 / 1.10 / 1.00 | "
+            "0.60 / 0.60 / 0.60 |") in lines
+    # The verdict is the aligned and matched model's.
+    assert "- voc 0.73 (target >= 0.8): missed" in lines
