@@ -48,8 +48,8 @@ void add_matching_options(ArgParser& parser) {
                   "frame the reference's first frame's colour statistics (beyond the paper; default off)");
   parser.add_flag("align-view",
                   "align each rollout to the reference's view: the perspective map that best lays its first frame "
-                  "over the reference's, where it clearly improves their correlation; before --match-colour "
-                  "(beyond the paper; default off)");
+                  "over the reference's where the demonstration keeps still, if that clearly improves their "
+                  "correlation there; before --match-colour (beyond the paper; default off)");
 }
 
 double track_pace(const ParsedArgs& args) {

@@ -14,7 +14,7 @@ constexpr const char* kReferenceFrame = "the reference's first frame";
 
 // What the maps need of one reference's first frame.
 struct ReferenceLook {
-  std::optional<AlignmentImage> view;
+  std::optional<ViewTemplate> view;
   ColourStats colour;
 };
 
@@ -71,12 +71,17 @@ Comparator matched_to_reference(Comparator inner, RolloutMatching matching) {
             std::unique_ptr<RolloutScorer> scorer = calibrate(references, options);  // names an empty reference
             std::vector<ReferenceLook> looks;
             for (const std::vector<Image>* frames : references) {
-              const FrameView first = frames->front().view();
               ReferenceLook look;
-              if (matching.align_view) look.view.emplace(first);
-              look.colour = colour_stats(first);
-              // A flat reference is refused here, at calibration, where the eval names its video.
+              look.colour = colour_stats(frames->front().view());
+              // A reference that cannot be matched to is refused here, at calibration, where the eval names its
+              // video.
               if (matching.match_colour) check_colour_spread(look.colour, kReferenceFrame);
+              if (matching.align_view) {
+                std::vector<FrameView> views;
+                for (const Image& frame : *frames) views.push_back(frame.view());
+                look.view.emplace(views);
+                look.view->check_alignable();
+              }
               looks.push_back(std::move(look));
             }
             return std::unique_ptr<RolloutScorer>(

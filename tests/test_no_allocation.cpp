@@ -92,8 +92,8 @@ std::vector<std::vector<uint8_t>> moved_right(std::vector<std::vector<uint8_t>> 
 }
 
 // What the session does to frames before encoding them. With kColour, the session is reset half way, so that
-// a new first frame sets a new colour match. With kView, the rollout is the reference's frames moved, so that
-// every frame is aligned.
+// a new first frame sets a new colour match. With kView, the reference is its first frame held still and the
+// rollout's frames are moved, so that every frame is aligned.
 enum class FrameMaps { kNone, kColour, kView };
 
 Allocations count_while_stepping(Precision precision, int threads, int score_every,
@@ -107,7 +107,10 @@ Allocations count_while_stepping(Precision precision, int threads, int score_eve
   const auto rollout = maps == FrameMaps::kView ? moved_right(frames, size, 3) : frames;
   std::vector<FrameView> views, reference_views;
   for (const auto& f : rollout) views.push_back({f.data(), size, size, 0, PixelFormat::kRGB});
-  for (size_t t = 0; t < 16; ++t) reference_views.push_back({frames[t].data(), size, size, 0, PixelFormat::kRGB});
+  for (size_t t = 0; t < 16; ++t) {
+    const auto& frame = maps == FrameMaps::kView ? frames.front() : frames[t];
+    reference_views.push_back({frame.data(), size, size, 0, PixelFormat::kRGB});
+  }
   const auto reference = Reference::from_frames(model, reference_views);
   SessionOptions options;
   options.n_threads = threads;

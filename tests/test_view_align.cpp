@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
-// View alignment (rarm/view_align.h): a known perspective map is found and undone, an unmoved or locally
-// changed view is left alone, channel order and row strides, the errors, the session's use of it and
-// `rarm eval`'s aligned comparator.
+// View alignment (rarm/view_align.h): a known perspective map is found and undone, an unmoved view and a
+// rollout that starts otherwise where the demonstration moves are left alone, channel order and row strides,
+// the errors, the session's use of it and `rarm eval`'s aligned comparator.
 #include <array>
 #include <cmath>
 #include <string>
@@ -92,7 +92,7 @@ double mean_difference(const Image& a, const std::vector<uint8_t>& b, int margin
 TEST(ViewAlignment, FindsAndUndoesAMovedCamera) {
   const Image reference = textured(20);
   const Image moved = seen_through(reference, inverse(kMove));
-  const ViewAlignment alignment(AlignmentImage(moved.view()), AlignmentImage(reference.view()), "the rollout");
+  const ViewAlignment alignment(AlignmentImage(moved.view()), ViewTemplate({reference.view()}), "the rollout");
   ASSERT_TRUE(alignment.moves());
   EXPECT_GE(alignment.correlation_after() - alignment.correlation_before(), kMinAlignmentGain);
   for (const auto& corner : {std::array<double, 2>{0.1, 0.1}, {0.9, 0.1}, {0.9, 0.9}, {0.1, 0.9}, {0.5, 0.5}}) {
@@ -113,22 +113,62 @@ TEST(ViewAlignment, FindsAndUndoesAMovedCamera) {
 
 TEST(ViewAlignment, LeavesAnUnmovedViewAlone) {
   const Image reference = textured(20);
-  const ViewAlignment same(AlignmentImage(reference.view()), AlignmentImage(reference.view()), "the rollout");
+  const ViewAlignment same(AlignmentImage(reference.view()), ViewTemplate({reference.view()}), "the rollout");
   EXPECT_FALSE(same.moves());
   EXPECT_EQ(same.homography(), (Homography{1, 0, 0, 0, 1, 0, 0, 0, 1}));
   std::vector<uint8_t> out;
   EXPECT_EQ(same.apply(reference.view(), out).data, reference.rgb.data());
-  // The square elsewhere, as when an object has moved: nothing a camera move explains.
-  const Image object_moved = textured(44);
-  const ViewAlignment local(AlignmentImage(object_moved.view()), AlignmentImage(reference.view()), "the rollout");
-  EXPECT_FALSE(local.moves());
-  EXPECT_LT(local.correlation_before(), 0.99);
+}
+
+// Where the demonstration moves something (the square's path), a rollout may start otherwise: only the still view
+// is compared, and over it nothing has moved.
+TEST(ViewAlignment, ComparesOnlyWhatTheDemonstrationKeepsStill) {
+  std::vector<Image> demonstration;
+  for (int left = 4; left <= 48; left += 4) demonstration.push_back(textured(left));
+  std::vector<FrameView> views;
+  for (const Image& frame : demonstration) views.push_back(frame.view());
+  const ViewTemplate view(views);
+  EXPECT_GT(view.still_share(), 0.5);
+  EXPECT_LT(view.still_share(), 0.9);
+  EXPECT_EQ(view.still()[0], 1);  // a corner, far from the square's path
+  EXPECT_EQ(view.still()[24 * kAlignmentSize / kHeight * kAlignmentSize + kAlignmentSize / 2], 0);  // on it
+  const Image elsewhere = textured(30);
+  const ViewAlignment alignment(AlignmentImage(elsewhere.view()), view, "the rollout");
+  EXPECT_FALSE(alignment.moves());
+  EXPECT_GT(alignment.correlation_before(), 0.999);
+  // Over the whole frame the square's other place would decorrelate them.
+  const ViewAlignment whole(AlignmentImage(elsewhere.view()), ViewTemplate({demonstration.front().view()}),
+                            "the rollout");
+  EXPECT_LT(whole.correlation_before(), 0.99);
+}
+
+TEST(ViewAlignment, RefusesADemonstrationThatNeverKeepsStill) {
+  // The light rises over the demonstration: every pixel moves by more than the tolerance.
+  std::vector<Image> brightening;
+  for (int t = 0; t < 4; ++t) {
+    Image frame = textured(20);
+    for (uint8_t& v : frame.rgb) v = static_cast<uint8_t>(std::min(255, v / 2 + 20 * t));
+    brightening.push_back(frame);
+  }
+  std::vector<FrameView> views;
+  for (const Image& frame : brightening) views.push_back(frame.view());
+  const ViewTemplate view(views);
+  EXPECT_LT(view.still_share(), kMinStillShare);
+  try {
+    view.check_alignable();
+    FAIL() << "a demonstration with nothing still was accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("of the reference's view stays still through it"), std::string::npos)
+        << e.what();
+  }
+  EXPECT_THROW(ViewAlignment(AlignmentImage(brightening[0].view()), view, "the rollout"), Error);
+  EXPECT_THROW(ViewTemplate(std::vector<FrameView>{}), Error);
 }
 
 TEST(ViewAlignment, KeepsChannelOrderAndReadsRowStrides) {
   const Image reference = textured(20);
   const Image moved = seen_through(reference, inverse(kMove));
-  const ViewAlignment alignment(AlignmentImage(moved.view()), AlignmentImage(reference.view()), "the rollout");
+  const ViewAlignment alignment(AlignmentImage(moved.view()), ViewTemplate({reference.view()}), "the rollout");
   ASSERT_TRUE(alignment.moves());
   std::vector<uint8_t> rgb_out;
   alignment.apply(moved.view(), rgb_out);
@@ -157,16 +197,16 @@ TEST(ViewAlignment, NamesAFrameWithoutContrast) {
   const Image reference = textured(20);
   const Image flat{kWidth, kHeight, std::vector<uint8_t>(kWidth * kHeight * 3, 90)};
   try {
-    ViewAlignment(AlignmentImage(flat.view()), AlignmentImage(reference.view()), "the episode's first frame");
+    ViewAlignment(AlignmentImage(flat.view()), ViewTemplate({reference.view()}), "the episode's first frame");
     FAIL() << "a flat rollout frame was aligned";
   } catch (const Error& e) {
     EXPECT_EQ(e.code(), ErrorCode::kArgument);
-    EXPECT_NE(std::string(e.what()).find("view alignment: the episode's first frame has no contrast"),
-              std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("view alignment: the episode's first frame has no contrast where the "
+                                         "demonstration keeps still"), std::string::npos) << e.what();
   }
   try {
-    ViewAlignment(AlignmentImage(reference.view()), AlignmentImage(flat.view()), "the episode's first frame");
-    FAIL() << "a flat reference frame was aligned to";
+    ViewTemplate({flat.view()}).check_alignable();
+    FAIL() << "a flat reference frame was accepted to align to";
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("the reference's first frame has no contrast"), std::string::npos)
         << e.what();
@@ -305,8 +345,9 @@ TEST(AlignedComparator, ScoresTheAlignedFrames) {
   const auto plain_scorer = plain.calibrate({&clean}, {});
   const auto aligning_scorer = aligning.calibrate({&clean}, {});
 
-  const ViewAlignment alignment(AlignmentImage(moved.front().view()), AlignmentImage(clean.front().view()),
-                                "the rollout");
+  std::vector<FrameView> clean_views;
+  for (const Image& frame : clean) clean_views.push_back(frame.view());
+  const ViewAlignment alignment(AlignmentImage(moved.front().view()), ViewTemplate(clean_views), "the rollout");
   ASSERT_TRUE(alignment.moves());
   std::vector<Image> by_hand = moved;
   std::vector<uint8_t> buffer;

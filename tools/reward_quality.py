@@ -234,8 +234,9 @@ def perturbed_section(perturbed: list[dict], mapped: list[list[dict]], score_eve
              "(`--match-colour`, beyond the paper: the per-channel gain and offset that give the rollout's first frame "
              "the reference's first frame's mean and spread, applied to all its frames) / with every rollout also "
              "aligned to the reference's view before that (`--align-view --match-colour`, beyond the paper: the "
-             "perspective map that best lays the rollout's first frame over the reference's, kept where it raises "
-             "their correlation by 0.05 or more). Colour matching undoes a change of light or white balance over the "
+             "perspective map under which the rollout's first frame best correlates with the reference's over what the "
+             "demonstration keeps still, kept where it raises that correlation by 0.02 or more). Colour matching "
+             "undoes a change of light or white balance over the "
              "whole frame, alignment a moved camera; a local change (glare, an occluder) neither undoes.", "",
              "| perturbation | comparator | " + " | ".join(f"{h} (paper / matched / aligned)" for _, h in METRICS)
              + " |", "|---|---|" + "---|" * len(METRICS)]

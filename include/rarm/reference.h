@@ -79,8 +79,8 @@ class Reference {
   const std::vector<float>& self_scores() const noexcept;
   /// Colour statistics of the first frame, which SessionOptions::match_colour matches rollouts to.
   const ColourStats& first_frame_colour() const noexcept;
-  /// The first frame as SessionOptions::align_view aligns rollouts to it.
-  const AlignmentImage& first_frame_view() const noexcept;
+  /// The first frame and the still view, which SessionOptions::align_view aligns rollouts to.
+  const ViewTemplate& view_template() const noexcept;
 
   /// Internal representation, for the library's own use.
   const detail::ReferenceImpl& impl() const noexcept { return *impl_; }

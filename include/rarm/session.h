@@ -42,9 +42,10 @@ struct SessionOptions {
   /// and the rollouts. It needs the frames themselves, so `push_encoded` refuses it.
   bool match_colour = false;
   /// Beyond the paper, off by default: align every frame of an episode to the reference's view
-  /// (view_align.h), with the perspective map that best lays the episode's first frame over the reference's
-  /// first frame, where that map clearly improves their correlation. For a camera moved a little between the
-  /// demonstration and the rollouts. Applied before colour matching; `push_encoded` refuses it.
+  /// (view_align.h), with the perspective map under which the episode's first frame best correlates with the
+  /// reference's first frame over what the demonstration keeps still, where that map clearly improves their
+  /// correlation. For a camera moved a little between the demonstration and the rollouts. Applied before
+  /// colour matching; `push_encoded` refuses it, and a reference with too little still view is refused.
   bool align_view = false;
   /// Fill `Step::scores` with the whole score row g(c_t, r_·) at every scored step.
   bool keep_scores = false;

@@ -170,6 +170,9 @@ void bind_reference(py::module_& module) {
             return readonly_view(r.self_scores(), {r.clip_count(), r.clip_count()}, self);
           },
           "g(r_i, r_j), float32 (M, M), row = query clip.")
+      .def_property_readonly(
+          "still_share", [](const Reference& r) { return r.view_template().still_share(); },
+          "Share of the view that no frame changes by more than 3 grey levels: what align_view compares.")
       .def_property_readonly("slack", &Reference::slack, "Δ in score units.")
       .def_property_readonly("score_spread", &Reference::score_spread,
                              "Standard deviation of the off-diagonal self-comparison scores (0 if M = 1).")

@@ -146,8 +146,9 @@ void bind_session(py::module_& module) {
            "reference's pace (beyond the paper; 0, the default, is off). match_colour: give every frame of an "
            "episode the per-channel gain and offset that match its first frame's colours to the reference's "
            "first frame's (beyond the paper; off by default; push_encoded refuses it). align_view: see every "
-           "frame of an episode through the perspective map that best lays its first frame over the reference's "
-           "first frame, where that clearly improves their correlation, before any colour match (beyond the "
+           "frame of an episode through the perspective map under which its first frame best correlates with the "
+           "reference's over what the demonstration keeps still, where that clearly improves the correlation, "
+           "before any colour match (beyond the "
            "paper; off by default; push_encoded refuses it). keep_scores: fill "
            "Step.scores. "
            "threads: the session's own compute threads.")
@@ -223,10 +224,10 @@ void bind_session(py::module_& module) {
             return std::move(out);
           },
           "With align_view, after the episode's first frame: a dict of `moves` (whether frames are resampled), "
-          "`correlation_before` and `correlation_after` (of the first frame with the reference's, as it is and "
-          "through the map found) and `homography` (3×3 float64, reference to rollout coordinates in units of the "
-          "frame's width and height; the identity when nothing moves). None before the first frame or without "
-          "align_view.")
+          "`correlation_before` and `correlation_after` (of the first frame with the reference's over the still "
+          "view, as it is and through the map found, kept or not) and `homography` (3×3 float64, reference to "
+          "rollout coordinates in units of the frame's width and height; the identity when nothing moves). None "
+          "before the first frame or without align_view.")
       .def_property_readonly("reference", [](const PySession& s) { return s.reference; })
       .def_property_readonly("mode", [](const PySession& s) { return reward_mode_name(options_of(s).mode); })
       .def_property_readonly("score_every", [](const PySession& s) { return options_of(s).score_every; })

@@ -57,7 +57,7 @@ std::shared_ptr<const Reference> Reference::from_frames(std::shared_ptr<const Mo
   impl->frame_stride = stride;
   impl->window_step = options.window_step;
   impl->first_frame_colour = colour_stats(frames.front());
-  impl->first_frame_view.emplace(frames.front());
+  impl->view.emplace(frames);
   const detail::ModelImpl& m = model->impl();
   const int64_t clips = (static_cast<int64_t>(frames.size()) - span - 1) / options.window_step + 1;
   const int64_t total_work = static_cast<int64_t>(frames.size()) + clips;
@@ -128,6 +128,6 @@ float Reference::slack() const noexcept { return impl_->gate.slack; }
 float Reference::score_spread() const noexcept { return impl_->gate.score_spread; }
 const std::vector<float>& Reference::self_scores() const noexcept { return impl_->self_scores; }
 const ColourStats& Reference::first_frame_colour() const noexcept { return impl_->first_frame_colour; }
-const AlignmentImage& Reference::first_frame_view() const noexcept { return *impl_->first_frame_view; }
+const ViewTemplate& Reference::view_template() const noexcept { return *impl_->view; }
 
 }  // namespace rarm

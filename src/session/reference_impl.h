@@ -22,7 +22,7 @@ struct ReferenceImpl {
   std::vector<float> self_scores;  // M×M, row = query clip
   GateCalibration gate;            // from self_scores
   ColourStats first_frame_colour;
-  std::optional<AlignmentImage> first_frame_view;  // set with the rest; optional only for construction order
+  std::optional<ViewTemplate> view;  // set with the rest; optional only for the order of construction
 
   const ModelImpl& model_impl() const { return model->impl(); }
   int clip_count() const { return static_cast<int>(clips.size()); }

@@ -51,8 +51,9 @@ struct RewardSession::State {
         pixels(3 * static_cast<size_t>(config().image_size) * config().image_size) {
     for (const ReferenceClip& r : this->ref().clips) refs.push_back(&r);
     clip.reserve(config().clip_length);
-    // A flat reference is refused now rather than at the first frame.
+    // A reference that cannot be matched to is refused now rather than at the first frame.
     if (opts.match_colour) check_colour_spread(reference_colour(), kReferenceFrame);
+    if (opts.align_view) reference->view_template().check_alignable();
   }
 
   static constexpr const char* kReferenceFrame = "the reference's first frame";
@@ -70,7 +71,7 @@ struct RewardSession::State {
     const bool first = frames_seen + offset == 0;
     FrameView out = frame;
     if (options.align_view) {
-      if (first) view.emplace(AlignmentImage(frame), reference->first_frame_view(), kEpisodeFrame);
+      if (first) view.emplace(AlignmentImage(frame), reference->view_template(), kEpisodeFrame);
       out = view->apply(out, options.match_colour ? aligned : buffer);
     }
     if (options.match_colour) {

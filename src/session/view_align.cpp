@@ -25,48 +25,58 @@ cv::Mat as_mat(const AlignmentImage& image) {
   return cv::Mat(kAlignmentSize, kAlignmentSize, CV_32F, const_cast<float*>(image.grey().data()));
 }
 
-// Zero-mean normalised correlation of two images of one size.
-double correlation(const cv::Mat& a, const cv::Mat& b) {
-  cv::Scalar mean_a, dev_a, mean_b, dev_b;
-  cv::meanStdDev(a, mean_a, dev_a);
-  cv::meanStdDev(b, mean_b, dev_b);
-  const double n = static_cast<double>(a.total());
-  return ((a - mean_a[0]).dot(b - mean_b[0]) / n) / (dev_a[0] * dev_b[0]);
+cv::Mat as_mat(const std::vector<uint8_t>& mask) {
+  return cv::Mat(kAlignmentSize, kAlignmentSize, CV_8U, const_cast<uint8_t*>(mask.data()));
 }
 
-void check_contrast(const AlignmentImage& image, const char* name) {
+// Zero-mean normalised correlation of two images of one size over the pixels where `mask` is set; 0 where either
+// has no spread there.
+double correlation(const cv::Mat& a, const cv::Mat& b, const cv::Mat& mask) {
+  cv::Scalar mean_a, dev_a, mean_b, dev_b;
+  cv::meanStdDev(a, mean_a, dev_a, mask);
+  cv::meanStdDev(b, mean_b, dev_b, mask);
+  if (dev_a[0] < kMinGreyDeviation || dev_b[0] < kMinGreyDeviation) return 0.0;
+  cv::Mat product;
+  cv::multiply(a - mean_a[0], b - mean_b[0], product);
+  return cv::mean(product, mask)[0] / (dev_a[0] * dev_b[0]);
+}
+
+void check_contrast(const AlignmentImage& image, const std::vector<uint8_t>& still, const char* name) {
   cv::Scalar mean, deviation;
-  cv::meanStdDev(as_mat(image), mean, deviation);
+  cv::meanStdDev(as_mat(image), mean, deviation, as_mat(still));
   RARM_CHECK(deviation[0] >= kMinGreyDeviation, ErrorCode::kArgument, "view alignment: ", name,
-             " has no contrast (grey-level standard deviation ", deviation[0] * 255, " of 255 < 1), so no view "
-             "can be matched to it");
+             " has no contrast where the demonstration keeps still (grey-level standard deviation ",
+             deviation[0] * 255, " of 255 < 1), so no view can be matched to it");
 }
 
 // The map from normalised coordinates (0…1 across the frame) to the pixel coordinates of a `width` × `height`
 // image, pixel centres at integers.
 cv::Matx33d to_pixels(double width, double height) { return {width, 0, -0.5, 0, height, -0.5, 0, 0, 1}; }
 
-// ECC on a pyramid: the map from reference to rollout coordinates at full working size.
-cv::Matx33d search(const cv::Mat& reference, const cv::Mat& rollout) {
-  std::vector<cv::Mat> refs{reference}, rolls{rollout};
+// ECC on a pyramid, the rollout as the template and the reference, masked to its still view, as the image to
+// warp (OpenCV masks only that one): the map from the reference's to the rollout's working coordinates.
+cv::Matx33d search(const cv::Mat& reference, const cv::Mat& still, const cv::Mat& rollout) {
+  std::vector<cv::Mat> refs{reference}, masks{still}, rolls{rollout};
   for (int l = 1; l < kPyramidLevels; ++l) {
     refs.emplace_back();
     rolls.emplace_back();
+    masks.emplace_back();
     cv::pyrDown(refs[l - 1], refs[l]);
     cv::pyrDown(rolls[l - 1], rolls[l]);
+    cv::resize(masks[l - 1], masks[l], refs[l].size(), 0, 0, cv::INTER_NEAREST);
   }
-  cv::Matx33d map = cv::Matx33d::eye();
+  cv::Matx33d map = cv::Matx33d::eye();  // rollout → reference
   const cv::TermCriteria criteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 100, 1e-6);
   for (int l = kPyramidLevels - 1; l >= 0; --l) {
     const double scale = std::ldexp(1.0, -l);
     const cv::Matx33d down(scale, 0, 0, 0, scale, 0, 0, 0, 1);
     cv::Mat level_map(down * map * down.inv());
     level_map.convertTo(level_map, CV_32F);
-    cv::findTransformECC(refs[l], rolls[l], level_map, cv::MOTION_HOMOGRAPHY, criteria, cv::noArray(), 3);
+    cv::findTransformECC(rolls[l], refs[l], level_map, cv::MOTION_HOMOGRAPHY, criteria, masks[l], 3);
     level_map.convertTo(level_map, CV_64F);
     map = down.inv() * cv::Matx33d(level_map) * down;
   }
-  return map;
+  return map.inv();
 }
 
 }  // namespace
@@ -82,15 +92,46 @@ AlignmentImage::AlignmentImage(const FrameView& frame) {
   resized.convertTo(as_mat(*this), CV_32F, 1.0 / 255.0);
 }
 
-ViewAlignment::ViewAlignment(const AlignmentImage& rollout, const AlignmentImage& reference,
+namespace {
+
+const FrameView& first_of(const std::vector<FrameView>& frames) {
+  RARM_CHECK(!frames.empty(), ErrorCode::kArgument, "view alignment: a demonstration needs at least one frame");
+  return frames.front();
+}
+
+}  // namespace
+
+ViewTemplate::ViewTemplate(const std::vector<FrameView>& frames) : first_(first_of(frames)) {
+  cv::Mat lowest = as_mat(first_).clone(), highest = lowest.clone();
+  for (size_t f = 1; f < frames.size(); ++f) {
+    const AlignmentImage image(frames[f]);
+    cv::min(lowest, as_mat(image), lowest);
+    cv::max(highest, as_mat(image), highest);
+  }
+  cv::Mat moving = (highest - lowest) > kStillTolerance;
+  cv::dilate(moving, moving, cv::Mat::ones(5, 5, CV_8U));
+  still_.resize(static_cast<size_t>(kAlignmentSize) * kAlignmentSize);
+  const cv::Mat still = (moving == 0) / 255;  // 255 → 1
+  still.copyTo(as_mat(still_));
+  still_share_ = cv::mean(still)[0];
+}
+
+void ViewTemplate::check_alignable() const {
+  RARM_CHECK(still_share_ >= kMinStillShare, ErrorCode::kArgument, "view alignment: only ", 100 * still_share_,
+             " % of the reference's view stays still through it (at least ", 100 * kMinStillShare,
+             " % is needed), so there is no fixed scene to align rollouts to");
+  check_contrast(first_, still_, "the reference's first frame");
+}
+
+ViewAlignment::ViewAlignment(const AlignmentImage& rollout, const ViewTemplate& reference,
                              const char* rollout_name) {
-  check_contrast(rollout, rollout_name);
-  check_contrast(reference, "the reference's first frame");
-  const cv::Mat ref = as_mat(reference), roll = as_mat(rollout);
-  before_ = after_ = correlation(ref, roll);
+  reference.check_alignable();
+  check_contrast(rollout, reference.still(), rollout_name);
+  const cv::Mat ref = as_mat(reference.first_frame()), still = as_mat(reference.still()), roll = as_mat(rollout);
+  before_ = after_ = correlation(ref, roll, still);
   cv::Matx33d map;
   try {
-    map = search(ref, roll);
+    map = search(ref, still, roll);
   } catch (const cv::Exception& e) {
     if (e.code != cv::Error::StsNoConv) fail(ErrorCode::kInternal, "view alignment: ", e.what());
     return;  // no map found: the view stays as it is
@@ -100,7 +141,7 @@ ViewAlignment::ViewAlignment(const AlignmentImage& rollout, const AlignmentImage
   }
   cv::Mat seen;
   cv::warpPerspective(roll, seen, map, roll.size(), cv::INTER_LINEAR | cv::WARP_INVERSE_MAP, cv::BORDER_REPLICATE);
-  after_ = correlation(ref, seen);
+  after_ = correlation(ref, seen, still);
   if (after_ - before_ < kMinAlignmentGain) return;
   moves_ = true;
   const cv::Matx33d pixels = to_pixels(kAlignmentSize, kAlignmentSize);

@@ -388,9 +388,11 @@ def test_match_colour_reaches_the_session(model, reference, demo):
 
 
 def striped_scene(n):
-    """n RGB frames of a square sliding across stripes a few pixels wide, which a moved camera decorrelates."""
+    """n RGB frames of a square sliding across stripes a few pixels wide, which a moved camera decorrelates, over
+    broader waves, which let the coarse levels of the alignment's search see the move."""
     y, x = np.mgrid[0:H, 0:W]
-    stripes = np.stack([128 + 60 * np.sin(x / 2.0), 128 + 50 * np.sin((x + y) / 2.5),
+    stripes = np.stack([128 + 50 * np.sin(x / 2.0) + 40 * np.cos(y / 6.0),
+                        128 + 50 * np.sin((x + y) / 2.5) + 30 * np.cos(x / 7.0),
                         100 + 50 * np.cos(x / 3.0 - y / 2.2)], axis=-1)
     frames = np.repeat(stripes[None].astype(np.uint8), n, axis=0)
     for i, frame in enumerate(frames):
@@ -409,13 +411,14 @@ def test_align_view_reaches_the_session(model):
         steps = rarm.RewardSession(reference, keep_scores=True, **options).push_all(frames)
         return np.array([s.scores for s in steps if s.scored])
 
+    assert 0.5 < reference.still_share < 0.9  # the square's path moves
     aligned = rarm.RewardSession(reference, align_view=True)
     assert (aligned.align_view, rarm.RewardSession(reference).align_view) == (True, False)
     assert repr(aligned).endswith("match_colour=False, align_view=True)")
     assert aligned.view_alignment is None
     aligned.push(moved[0])
     found = aligned.view_alignment
-    assert found["moves"] and found["correlation_after"] - found["correlation_before"] >= 0.05
+    assert found["moves"] and found["correlation_after"] - found["correlation_before"] >= 0.02
     # The scene moved left by 3 of its 64 columns: the reference's point x is at x − 3/64 in the rollout.
     assert found["homography"].shape == (3, 3)
     assert found["homography"][0, 2] / found["homography"][2, 2] == pytest.approx(-3 / W, abs=0.01)

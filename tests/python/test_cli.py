@@ -268,11 +268,12 @@ def test_match_colour_undoes_a_change_of_light_in_score_and_eval(tmp_path):
 
 
 def test_align_view_undoes_a_moved_camera_in_score_and_eval(tmp_path):
-    # Stripes a few pixels wide with a square sliding across, as PNGs, and the same filmed by a camera moved 3
-    # pixels left (the uncovered column repeats the edge). Aligned, the moved rollout's similarity rewards come
-    # closer to the reference's own; the reference itself is left as it is, in `score` and in `eval`.
+    # Stripes a few pixels wide over broader waves, a square sliding across, as PNGs, and the same filmed by a
+    # camera moved 3 pixels left (the uncovered column repeats the edge). Aligned, the moved rollout's similarity
+    # rewards come closer to the reference's own; the reference itself is left as it is, in `score` and in `eval`.
     y, x = np.mgrid[0:48, 0:64]
-    stripes = np.stack([128 + 60 * np.sin(x / 2.0), 128 + 50 * np.sin((x + y) / 2.5),
+    stripes = np.stack([128 + 50 * np.sin(x / 2.0) + 40 * np.cos(y / 6.0),
+                        128 + 50 * np.sin((x + y) / 2.5) + 30 * np.cos(x / 7.0),
                         100 + 50 * np.cos(x / 3.0 - y / 2.2)], axis=-1).astype(np.uint8)
     reference, moved = tmp_path / "reference", tmp_path / "moved"
     reference.mkdir()
