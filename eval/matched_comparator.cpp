@@ -12,7 +12,7 @@ namespace {
 constexpr const char* kRolloutFrame = "the rollout's first frame";
 constexpr const char* kReferenceFrame = "the reference's first frame";
 
-// What the maps need of one reference's first frame.
+// What the maps need of one reference: its view template and its first frame's colours.
 struct ReferenceLook {
   std::optional<ViewTemplate> view;
   ColourStats colour;
@@ -37,10 +37,11 @@ class MatchedScorer : public RolloutScorer {
       std::vector<uint8_t> buffer;
       if (rollout_view) {
         const ViewAlignment alignment(*rollout_view, *looks_[r].view, kRolloutFrame);
-        for (Image& frame : matched) {
-          if (!alignment.moves()) break;
-          alignment.apply(frame.view(), buffer);
-          frame.rgb.swap(buffer);
+        if (alignment.moves()) {
+          for (Image& frame : matched) {
+            alignment.apply(frame.view(), buffer);
+            frame.rgb.swap(buffer);
+          }
         }
       }
       if (matching_.match_colour) {
