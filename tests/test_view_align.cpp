@@ -176,8 +176,10 @@ TEST(ViewAlignment, KeepsChannelOrderAndReadsRowStrides) {
   // The same pixels with their bytes swapped come out swapped.
   std::vector<uint8_t> bgr = moved.rgb;
   for (size_t i = 0; i < bgr.size(); i += 3) std::swap(bgr[i], bgr[i + 2]);
+  const FrameView bgr_view{bgr.data(), kWidth, kHeight, 0, PixelFormat::kBGR};
+  EXPECT_EQ(AlignmentImage(bgr_view).grey(), AlignmentImage(moved.view()).grey());
   std::vector<uint8_t> bgr_out;
-  const FrameView bgr_aligned = alignment.apply({bgr.data(), kWidth, kHeight, 0, PixelFormat::kBGR}, bgr_out);
+  const FrameView bgr_aligned = alignment.apply(bgr_view, bgr_out);
   EXPECT_EQ(bgr_aligned.format, PixelFormat::kBGR);
   for (size_t i = 0; i < bgr_out.size(); i += 3) std::swap(bgr_out[i], bgr_out[i + 2]);
   EXPECT_EQ(bgr_out, rgb_out);
@@ -188,8 +190,10 @@ TEST(ViewAlignment, KeepsChannelOrderAndReadsRowStrides) {
   for (int y = 0; y < kHeight; ++y) {
     std::copy_n(moved.rgb.begin() + y * kWidth * 3, kWidth * 3, padded.begin() + y * stride);
   }
+  const FrameView padded_view{padded.data(), kWidth, kHeight, stride, PixelFormat::kRGB};
+  EXPECT_EQ(AlignmentImage(padded_view).grey(), AlignmentImage(moved.view()).grey());
   std::vector<uint8_t> padded_out;
-  alignment.apply({padded.data(), kWidth, kHeight, stride, PixelFormat::kRGB}, padded_out);
+  alignment.apply(padded_view, padded_out);
   EXPECT_EQ(padded_out, rgb_out);
 }
 
