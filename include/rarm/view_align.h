@@ -19,7 +19,7 @@ namespace rarm {
 constexpr int kAlignmentSize = 128;
 
 /// A pixel whose grey level moves by more than this over the demonstration (3 levels of 255), or lies within
-/// 2 pixels of one that does, is not part of the still view.
+/// 2 pixels (of the kAlignmentSize grid) of one that does, is not part of the still view.
 constexpr double kStillTolerance = 3.0 / 255.0;
 
 /// The least share of the frame the still view must cover for a view to be aligned to it.
