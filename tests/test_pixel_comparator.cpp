@@ -264,6 +264,24 @@ TEST(PixelComparatorEvaluation, AColourMatchedEvalNamesTheVideoItCannotMatch) {
   EXPECT_NO_THROW(evaluate({pixel_comparator(clip_shape())}, {{"slide", forward, {forward}, {dark}}}, options));
 }
 
+// The square slides over a flat background, so what the demonstration keeps still has nothing to align on: the
+// eval refuses it at calibration and names the reference's video.
+TEST(PixelComparatorEvaluation, AnAlignedEvalNamesTheReferenceItCannotAlignTo) {
+  const std::string forward = write_folder("forward_for_aligning", moving_square());
+  EvalOptions options;
+  options.audit = false;
+  options.align_view = true;
+  try {
+    evaluate({pixel_comparator(clip_shape())}, {{"slide", forward, {forward}, {forward}}}, options);
+    FAIL() << "a reference without contrast in its still view was aligned to";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find(forward + ": view alignment: the reference's first frame has no contrast"),
+              std::string::npos) << e.what();
+  }
+  options.align_view = false;
+  EXPECT_NO_THROW(evaluate({pixel_comparator(clip_shape())}, {{"slide", forward, {forward}, {forward}}}, options));
+}
+
 // The square sliding from `from` to `to` (left edge, pixels) over kFrames frames.
 std::vector<Image> slide(double from, double to) {
   std::vector<Image> frames;
