@@ -7,6 +7,7 @@
 // fall inside or outside any warm-up by chance.
 #include <malloc.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cstdlib>
 

@@ -2,6 +2,7 @@
 // View alignment (rarm/view_align.h): a known perspective map is found and undone, an unmoved view and a
 // rollout that starts otherwise where the demonstration moves are left alone, channel order and row strides,
 // the errors, the session's use of it and `rarm eval`'s aligned comparator.
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <string>
