@@ -34,6 +34,11 @@ int run_calibrate(const std::vector<std::string>& argv) {
   std::printf("model         %s\n", reference->model().path().c_str());
   std::printf("clips         %d (clip length %d, stride %d)\n", reference->clip_count(), config.clip_length,
               reference->frame_stride());
+  if (!reference->focus().whole_frame()) {
+    const FocusWindow& w = reference->focus();
+    std::printf("focus         left %.4g, top %.4g, side %.4g (of the frame's width and height)\n", w.left, w.top,
+                w.side);
+  }
   std::printf("slack         %.6g (score units)", reference->slack());
   if (reference->score_spread() > 0) {
     std::printf(" = %.4g x score spread", reference->slack() / reference->score_spread());

@@ -22,6 +22,10 @@ void add_reference_options(ArgParser& parser) {
                     "unit of --slack: score, or spread (multiples of the spread of the reference's "
                     "self-scores); default: the model's",
                     {"score", "spread"});
+  parser.add_flag("focus",
+                  "crop every frame, the reference's and the rollouts', to the square in which the demonstration "
+                  "moves, no tighter than 3/4 of the frame's side, before the model sees it (beyond the paper; "
+                  "default off)");
   parser.add_option("precision", "P",
                     "arithmetic of the linear layers: f32, or bf16 (CPUs with AVX512-BF16: about twice the GEMM "
                     "speed, scores within about 1e-2 of f32); default f32",
@@ -80,6 +84,7 @@ ReferenceOptions reference_options(const ParsedArgs& args) {
   options.window_step = args.get_int("window-step", 1, 1);
   options.slack = args.get_double("slack");
   if (args.has("slack-unit")) options.slack_unit = parse_slack_unit(args.get("slack-unit"));
+  options.focus = args.has("focus");
   return options;
 }
 

@@ -2,6 +2,8 @@
 #include "model_comparator.h"
 
 #include <algorithm>
+#include <iterator>
+#include <utility>
 
 namespace rarm::eval {
 namespace {
@@ -9,6 +11,20 @@ namespace {
 GateCalibration calibration_of(const Reference& reference) {
   return {reference.progress_labels(), reference.self_max(), reference.thresholds(), reference.slack(),
           reference.score_spread()};
+}
+
+// The pooled tokens of every frame cropped to `focus`.
+std::vector<std::vector<float>> encode(const Model& model, const FocusWindow& focus,
+                                       const std::vector<FrameView>& frames, ThreadPool& pool) {
+  std::vector<std::vector<float>> encoded;
+  constexpr size_t kBatch = 8;
+  std::vector<FrameView> batch;
+  for (size_t begin = 0; begin < frames.size(); begin += kBatch) {
+    batch.clear();
+    for (size_t f = begin; f < std::min(frames.size(), begin + kBatch); ++f) batch.push_back(focus.crop(frames[f]));
+    for (auto& frame : model.encode_frames(batch, pool)) encoded.push_back(std::move(frame));
+  }
+  return encoded;
 }
 
 class ModelScorer : public RolloutScorer {
@@ -25,24 +41,22 @@ class ModelScorer : public RolloutScorer {
   const GateCalibration& calibration(size_t r) const override { return calibrations_.at(r); }
   const std::vector<float>& self_scores(size_t r) const override { return references_.at(r)->self_scores(); }
 
-  // Each frame goes through the encoder once, whatever the number of references, in batches as
-  // RewardSession::push_all encodes them.
+  // Each frame goes through the encoder once per focus window of the references (once when none focuses),
+  // in batches as RewardSession::push_all encodes them.
   std::vector<std::vector<Step>> score_each(const std::vector<Image>& frames) const override {
     const std::vector<FrameView> views = views_of(frames);
-    const Model& model = references_.front()->model();
-    std::vector<std::vector<float>> encoded;
-    constexpr size_t kBatch = 8;
-    for (size_t begin = 0; begin < views.size(); begin += kBatch) {
-      const size_t end = std::min(views.size(), begin + kBatch);
-      for (auto& frame : model.encode_frames({views.begin() + begin, views.begin() + end}, pool_)) {
-        encoded.push_back(std::move(frame));
-      }
-    }
+    std::vector<std::pair<FocusWindow, std::vector<std::vector<float>>>> encodings;
     std::vector<std::vector<Step>> out;
     for (const auto& reference : references_) {
+      auto same_window = [&](const auto& e) { return e.first == reference->focus(); };
+      auto found = std::find_if(encodings.begin(), encodings.end(), same_window);
+      if (found == encodings.end()) {
+        encodings.emplace_back(reference->focus(), encode(reference->model(), reference->focus(), views, pool_));
+        found = std::prev(encodings.end());
+      }
       RewardSession session(reference, session_options_);
       std::vector<Step>& steps = out.emplace_back();
-      for (const std::vector<float>& frame : encoded) steps.push_back(session.push_encoded(frame));
+      for (const std::vector<float>& frame : found->second) steps.push_back(session.push_encoded(frame));
     }
     return out;
   }

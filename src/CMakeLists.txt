@@ -53,6 +53,7 @@ add_library(rarm
   session/reference.cpp
   session/session.cpp
   session/view_align.cpp
+  session/focus.cpp
 )
 add_library(rarm::rarm ALIAS rarm)
 rarm_set_warnings(rarm)

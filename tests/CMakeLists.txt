@@ -54,6 +54,8 @@ rarm_add_test(test_colour_match LABEL unit)
 target_link_libraries(test_colour_match PRIVATE rarm_eval)
 rarm_add_test(test_view_align LABEL unit)
 target_link_libraries(test_view_align PRIVATE rarm_eval)
+rarm_add_test(test_focus LABEL unit)
+target_link_libraries(test_focus PRIVATE rarm_eval)
 
 rarm_add_test(test_kernels LABEL unit)
 

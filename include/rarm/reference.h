@@ -11,6 +11,7 @@
 
 #include "rarm/colour_match.h"
 #include "rarm/config.h"
+#include "rarm/focus.h"
 #include "rarm/frame.h"
 #include "rarm/model.h"
 #include "rarm/thread_pool.h"
@@ -35,6 +36,9 @@ struct ReferenceOptions {
   std::optional<double> slack;
   /// Unit of `slack`; unset = the model's `gate_slack_unit`.
   std::optional<SlackUnit> slack_unit;
+  /// Crop every frame, the reference's and its rollouts', to the square in which the demonstration moves
+  /// (`focus_window`, beyond the paper) before the model sees it.
+  bool focus = false;
   /// Threads for encoding and calibration (ignored when `pool` is set).
   int n_threads = 1;
   /// A caller-owned pool to compute on instead of a pool of `n_threads`.
@@ -81,6 +85,10 @@ class Reference {
   const ColourStats& first_frame_colour() const noexcept;
   /// The first frame and the still view, which SessionOptions::align_view aligns rollouts to.
   const ViewTemplate& view_template() const noexcept;
+  /// The part of every frame the model sees: the whole frame unless made with `focus`. Sessions crop their
+  /// frames to it after any view alignment and colour matching; tokens given to `push_encoded` must be of
+  /// frames cropped to it.
+  const FocusWindow& focus() const noexcept;
 
   /// Internal representation, for the library's own use.
   const detail::ReferenceImpl& impl() const noexcept { return *impl_; }

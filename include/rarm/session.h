@@ -86,7 +86,8 @@ class RewardSession {
   std::vector<Step> push_all(const std::vector<FrameView>& frames);
   /// Adds the next frame as its pooled tokens (G²·D floats from `Model::encode_frame(s)` of this session's
   /// model) and returns the Step that pushing the frame itself gives: one camera stream scored against
-  /// several references of one model is then encoded once. A vector of the wrong size is rejected
+  /// several references of one model is then encoded once. Encode the frame cropped to the reference's
+  /// focus (`reference->focus().crop(frame)`), as push() does. A vector of the wrong size is rejected
   /// (rarm::Error) and leaves the session as it was.
   Step push_encoded(const std::vector<float>& pooled_frame);
   /// Starts a new episode: progress 0, frame history cleared. The reference stays.

@@ -36,9 +36,10 @@ std::shared_ptr<const Model> model_or_default(const std::shared_ptr<Model>& mode
 // holds a plain handle: the caller's argument keeps the Python callable alive for the whole call, and copies
 // of the std::function then touch no reference count without the GIL.
 ReferenceOptions reference_options(int frame_stride, int window_step, std::optional<double> slack,
-                                   const std::optional<std::string>& slack_unit, int threads,
+                                   const std::optional<std::string>& slack_unit, bool focus, int threads,
                                    const py::object& progress) {
   ReferenceOptions options;
+  options.focus = focus;
   options.frame_stride = frame_stride;
   options.window_step = window_step;
   options.slack = slack;
@@ -80,7 +81,8 @@ py::array_t<uint8_t> read_frames_array(const std::filesystem::path& path) {
 constexpr const char* kOptionsDoc =
     "Options: frame_stride (frames between a clip's frames; 0 = the model's), window_step (reference clips "
     "start every window_step frames), slack (the gate's Δ; None = the model's), slack_unit (\"score\" or "
-    "\"spread\"; None = the model's), threads, progress (called as progress(done, total): frames encoded, "
+    "\"spread\"; None = the model's), focus (crop every frame to the square in which the demonstration "
+    "moves, beyond the paper), threads, progress (called as progress(done, total): frames encoded, "
     "then clips calibrated). model=None loads Model.default().";
 
 }  // namespace
@@ -98,9 +100,9 @@ void bind_reference(py::module_& module) {
           "from_frames",
           [](const py::object& frames, const std::shared_ptr<Model>& model, bool bgr, int frame_stride,
              int window_step, std::optional<double> slack, const std::optional<std::string>& slack_unit,
-             int threads, const py::object& progress) {
+             bool focus, int threads, const py::object& progress) {
             const ReferenceOptions options =
-                reference_options(frame_stride, window_step, slack, slack_unit, threads, progress);
+                reference_options(frame_stride, window_step, slack, slack_unit, focus, threads, progress);
             const BorrowedFrames borrowed = borrow_frames(frames, bgr);
             std::shared_ptr<const Model> chosen = model_or_default(model);
             py::gil_scoped_release release;
@@ -108,7 +110,8 @@ void bind_reference(py::module_& module) {
           },
           py::arg("frames"), py::arg("model") = nullptr, py::kw_only(), py::arg("bgr") = false,
           py::arg("frame_stride") = 0, py::arg("window_step") = 1, py::arg("slack") = std::nullopt,
-          py::arg("slack_unit") = std::nullopt, py::arg("threads") = 1, py::arg("progress") = py::none(),
+          py::arg("slack_unit") = std::nullopt, py::arg("focus") = false, py::arg("threads") = 1,
+          py::arg("progress") = py::none(),
           (std::string("Encodes a demonstration given as an (N, H, W, 3) uint8 array or a sequence of "
                        "(H, W, 3) frames, RGB (bgr=True: BGR). ") +
            kOptionsDoc)
@@ -117,16 +120,16 @@ void bind_reference(py::module_& module) {
           "from_file",
           [](const std::filesystem::path& path, const std::shared_ptr<Model>& model, int frame_stride,
              int window_step, std::optional<double> slack, const std::optional<std::string>& slack_unit,
-             int threads, const py::object& progress) {
+             bool focus, int threads, const py::object& progress) {
             const ReferenceOptions options =
-                reference_options(frame_stride, window_step, slack, slack_unit, threads, progress);
+                reference_options(frame_stride, window_step, slack, slack_unit, focus, threads, progress);
             std::shared_ptr<const Model> chosen = model_or_default(model);
             py::gil_scoped_release release;
             return mutable_ptr(Reference::from_file(std::move(chosen), path.string(), options));
           },
           py::arg("path"), py::arg("model") = nullptr, py::kw_only(), py::arg("frame_stride") = 0,
           py::arg("window_step") = 1, py::arg("slack") = std::nullopt, py::arg("slack_unit") = std::nullopt,
-          py::arg("threads") = 1, py::arg("progress") = py::none(),
+          py::arg("focus") = false, py::arg("threads") = 1, py::arg("progress") = py::none(),
           (std::string("Reads a video file or a folder of images (see read_frames) and encodes it. ") +
            kOptionsDoc).c_str())
       .def_property_readonly("model",
@@ -173,6 +176,14 @@ void bind_reference(py::module_& module) {
       .def_property_readonly(
           "still_share", [](const Reference& r) { return r.view_template().still_share(); },
           "Share of the view that no frame changes by more than 3 grey levels: what align_view compares.")
+      .def_property_readonly(
+          "focus",
+          [](const Reference& r) {
+            const FocusWindow& w = r.focus();
+            return py::make_tuple(w.left, w.top, w.side);
+          },
+          "(left, top, side) of the square every frame is cropped to, in units of the frame's width and height; "
+          "(0, 0, 1), the whole frame, unless made with focus=True.")
       .def_property_readonly("slack", &Reference::slack, "Δ in score units.")
       .def_property_readonly("score_spread", &Reference::score_spread,
                              "Standard deviation of the off-diagonal self-comparison scores (0 if M = 1).")

@@ -58,6 +58,9 @@ std::shared_ptr<const Reference> Reference::from_frames(std::shared_ptr<const Mo
   impl->window_step = options.window_step;
   impl->first_frame_colour = colour_stats(frames.front());
   impl->view.emplace(frames);
+  if (options.focus) impl->focus = focus_window(*impl->view);
+  std::vector<FrameView> seen;  // the frames as the model sees them
+  for (const FrameView& frame : frames) seen.push_back(impl->focus.crop(frame));
   const detail::ModelImpl& m = model->impl();
   const int64_t clips = (static_cast<int64_t>(frames.size()) - span - 1) / options.window_step + 1;
   const int64_t total_work = static_cast<int64_t>(frames.size()) + clips;
@@ -66,9 +69,9 @@ std::shared_ptr<const Reference> Reference::from_frames(std::shared_ptr<const Mo
   };
 
   std::vector<Mat> pooled;
-  for (size_t begin = 0; begin < frames.size(); begin += kEncodeBatch) {
-    const size_t end = std::min(frames.size(), begin + kEncodeBatch);
-    for (Mat& p : m.encode_frames({frames.begin() + begin, frames.begin() + end}, pool)) {
+  for (size_t begin = 0; begin < seen.size(); begin += kEncodeBatch) {
+    const size_t end = std::min(seen.size(), begin + kEncodeBatch);
+    for (Mat& p : m.encode_frames({seen.begin() + begin, seen.begin() + end}, pool)) {
       pooled.push_back(std::move(p));
     }
     report(static_cast<int64_t>(end));
@@ -129,5 +132,6 @@ float Reference::score_spread() const noexcept { return impl_->gate.score_spread
 const std::vector<float>& Reference::self_scores() const noexcept { return impl_->self_scores; }
 const ColourStats& Reference::first_frame_colour() const noexcept { return impl_->first_frame_colour; }
 const ViewTemplate& Reference::view_template() const noexcept { return *impl_->view; }
+const FocusWindow& Reference::focus() const noexcept { return impl_->focus; }
 
 }  // namespace rarm

@@ -23,6 +23,7 @@ struct ReferenceImpl {
   GateCalibration gate;            // from self_scores
   ColourStats first_frame_colour;
   std::optional<ViewTemplate> view;  // set with the rest; optional only for the order of construction
+  FocusWindow focus;
 
   const ModelImpl& model_impl() const { return model->impl(); }
   int clip_count() const { return static_cast<int>(clips.size()); }

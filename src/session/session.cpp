@@ -64,9 +64,13 @@ struct RewardSession::State {
   bool transforms_frames() const { return options.align_view || options.match_colour; }
 
   // Frame t = frames_seen + offset as the session encodes it: aligned, then colour-matched, into `buffer` as
-  // the options ask, the maps being (re)set from the episode's first frame. Throws, naming the frame, when
-  // that one is flat.
+  // the options ask, the maps being (re)set from the episode's first frame, and cropped to the reference's
+  // focus. Throws, naming the frame, when that one is flat.
   FrameView as_encoded(const FrameView& frame, int64_t offset, std::vector<uint8_t>& buffer) {
+    return reference->focus().crop(transformed(frame, offset, buffer));
+  }
+
+  FrameView transformed(const FrameView& frame, int64_t offset, std::vector<uint8_t>& buffer) {
     if (!transforms_frames()) return frame;
     const bool first = frames_seen + offset == 0;
     FrameView out = frame;
@@ -195,12 +199,12 @@ std::vector<Step> RewardSession::push_all(const std::vector<FrameView>& frames) 
   // Encode every needed frame first, in batches, then step through the rollout.
   std::vector<FrameView> needed;
   std::vector<size_t> needed_index;
-  std::vector<std::vector<uint8_t>> matched(s.transforms_frames() ? frames.size() : 0);
+  std::vector<std::vector<uint8_t>> matched(frames.size());  // empty unless the frames are transformed
   for (size_t f = 0; f < frames.size(); ++f) {
     const int64_t offset = static_cast<int64_t>(f);
     const bool used = s.is_needed(s.frames_seen + offset);
     if (!used && s.frames_seen + offset != 0) continue;
-    const FrameView frame = s.transforms_frames() ? s.as_encoded(frames[f], offset, matched[f]) : frames[f];
+    const FrameView frame = s.as_encoded(frames[f], offset, matched[f]);
     if (used) {
       needed.push_back(frame);
       needed_index.push_back(f);

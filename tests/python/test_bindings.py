@@ -434,6 +434,27 @@ def test_align_view_reaches_the_session(model):
         aligned.push_encoded(model.encode_frame(scene[0]))
 
 
+def test_focus_crops_the_reference_and_its_rollouts(model):
+    # The window itself is tested in C++ (test_focus); here: the option arrives, the window is shown, and a
+    # focused reference scores a rollout as an unfocused one given both cropped by hand.
+    scene = striped_scene(14)
+    focused = rarm.Reference.from_frames(scene, model, focus=True)
+    assert rarm.Reference.from_frames(scene, model).focus == (0.0, 0.0, 1.0)
+    left, top, side = focused.focus
+    assert 0.75 <= side < 1 and 0 <= left <= 1 - side and 0 <= top <= 1 - side
+
+    def span(start, size):
+        count = int(np.floor(side * size + 0.5))
+        return slice(int(np.floor(start * size + 0.5)), int(np.floor(start * size + 0.5)) + count)
+
+    by_hand = np.ascontiguousarray(scene[:, span(top, H), span(left, W)])
+    rollout = scene[::-1].copy()
+    cropped = rarm.Reference.from_frames(by_hand, model)
+    expected = rarm.RewardSession(cropped, keep_scores=True).push_all(by_hand[::-1].copy())
+    assert_same_steps(rarm.RewardSession(focused, keep_scores=True).push_all(rollout), expected)
+    assert np.array_equal(focused.self_scores, cropped.self_scores)
+
+
 def test_score_every(reference, rollout):
     session = rarm.RewardSession(reference, score_every=3)
     scored = [s.frame_index for s in session.push_all(rollout) if s.scored]

@@ -305,6 +305,55 @@ def test_align_view_undoes_a_moved_camera_in_score_and_eval(tmp_path):
     assert metrics(moved, "--align-view") != metrics(moved)
 
 
+def test_focus_crops_reference_and_rollout_in_calibrate_score_and_eval(tmp_path):
+    # A square sliding over the middle of a textured, still 64 × 64 view, as PNGs. With --focus, the commands see
+    # what they would see of the frames cropped by hand to the window `calibrate` prints.
+    y, x = np.mgrid[0:64, 0:64]
+    texture = np.stack([120 + 50 * np.sin(x / 2.0) + 40 * np.cos(y / 6.0), 128 + 50 * np.cos((x + y) / 3.0),
+                        100 + 50 * np.sin(x / 3.0 - y / 2.2)], axis=-1).astype(np.uint8)
+    frames = []
+    for t in range(10):
+        rgb = texture.copy()
+        rgb[28:34, 20 + 2 * t:26 + 2 * t] = 255
+        frames.append(rgb)
+
+    def folder(name, images):
+        path = tmp_path / name
+        path.mkdir()
+        for t, rgb in enumerate(images):
+            cv2.imwrite(str(path / f"{t:03d}.png"), rgb[..., ::-1])
+        return path
+
+    reference, rollout = folder("reference", frames), folder("rollout", frames[::-1])
+    stdout = run("calibrate", "--reference", reference, "--model", MODEL, "--quiet", "--focus").stdout
+    window = re.search(r"^focus\s+left (\S+), top (\S+), side (\S+) \(of the frame's width and height\)$", stdout,
+                       re.M)
+    assert window, stdout
+    left, top, side = (round(float(v) * 64) for v in window.groups())
+    assert side == 48  # 3/4 of the side: the square's path is smaller
+    assert not re.search(r"^focus", run("calibrate", "--reference", reference, "--model", MODEL, "--quiet").stdout,
+                         re.M)
+    cropped_reference = folder("cropped_reference", [f[top:top + side, left:left + side] for f in frames])
+    cropped_rollout = folder("cropped_rollout", [f[top:top + side, left:left + side] for f in frames[::-1]])
+
+    def rewards(ref, roll, *extra):
+        out = tmp_path / "steps.csv"
+        run("score", "--reference", ref, "--rollout", roll, "--model", MODEL, "--threads", 1, "--quiet",
+            "--mode", "similarity", "--out", out, *extra)
+        return [row["reward"] for row in read_csv(out)]
+
+    by_hand = rewards(cropped_reference, cropped_rollout)
+    assert rewards(reference, rollout, "--focus") == by_hand
+    assert rewards(reference, rollout) != by_hand
+
+    def metrics(ref, roll, *extra):
+        run("eval", "--reference", ref, "--successes", roll, "--failures", roll, "--model", MODEL, "--quiet",
+            "--no-audit", "--baselines", "none", "--modes", "similarity", "--json", tmp_path / "r.json", *extra)
+        return [t["modes"] for t in json.loads((tmp_path / "r.json").read_text())["tasks"]]
+
+    assert metrics(reference, rollout, "--focus") == metrics(cropped_reference, cropped_rollout)
+
+
 def test_compare(videos, tmp_path):
     heatmap = tmp_path / "matrix.png"
     result = run("compare", "--reference", videos["reference"], "--rollout", videos["rollout"],
