@@ -25,7 +25,9 @@ Steps (all outputs under runs/reward-quality/, the page and its plots under docs
  10. `rarm eval --match-colour` (colour matching, beyond the paper) and `--align-view --match-colour` (view
      alignment too): the perturbations of step 5 again, and the test split's clean rollouts tracked as in step
      9, each rollout matched to its reference;
- 11. the page.
+ 11. `rarm eval --focus` (focus, beyond the paper) of the shipped model alone, by the paper's rule and tracked as
+     in step 9: the test split with its given references, and both splits with every reference in turn;
+ 12. the page.
 Every comparator runs through the same gate: the learned ones with the shipped model's default slack, the
 pixel baseline with the slack the same rule chose for it (both in spread units).
 """
@@ -221,6 +223,29 @@ def tracking_section(name: str, comparators: list[str], pace: float, untracked: 
     for label, means in tracked.items():
         lines += ["", f"`{name}` tracked (binary), {label}:"]
         lines += verdict(means(name, "binary"), means("pixels", "binary"))
+    return lines
+
+
+def focus_section(name: str, pace: float, whole: dict, focused: dict) -> list[str]:
+    """The shipped model on whole frames / with `--focus`, for each (references, rule) key of `focused` (a mean
+    function each, comparator × mode → metrics; `whole` holds the same keys' whole-frame runs, the pixel
+    baseline's too), binary and ungated."""
+    lines = ["", "## Focus (beyond the paper): `--focus`", "",
+             "With `--focus` (`Reference(..., focus=True)`), every frame, the reference's and the rollouts', is "
+             "cropped to the square in which the demonstration moves, no tighter than 3/4 of the frame's side, "
+             "before the model sees it. The rule is `paper` (each scored step's best match on its own) or `tracked` "
+             f"(`--track-pace {pace:g}`). Each cell is whole frames / focused, mean over the four tasks.", "",
+             "| references | rule | reward | " + " | ".join(f"{h} (whole / focused)" for _, h in SPLIT_KEYS) + " |",
+             "|---|---|---|" + "---|" * len(SPLIT_KEYS)]
+    for label, rule in focused:
+        for mode in ("binary", "ungated"):
+            before, after = whole[(label, rule)](name, mode), focused[(label, rule)](name, mode)
+            lines.append(f"| {label} | {rule} | {mode} | " + " | ".join(
+                f"{fmt(before.get(k))} / {fmt(after.get(k))}" for k, _ in SPLIT_KEYS) + " |")
+    for label, rule in focused:
+        if rule == "tracked":
+            lines += ["", f"`{name}` focused and tracked (binary), {label}:"]
+            lines += verdict(focused[(label, rule)](name, "binary"), whole[(label, rule)]("pixels", "binary"))
     return lines
 
 
@@ -425,6 +450,17 @@ def main() -> None:
             run([rarm, "eval", "--benchmark", manifest, *tracking, *flags, "--json", mapped[f"tracked-{label}"],
                  *clean_every, *common])
 
+    # The model alone: the pixel baseline sees whole frames with or without --focus.
+    focused = {}
+    for key, path in (("test", manifest), ("rotated-test", manifest), ("rotated-validation", validation_manifest)):
+        for rule, flags in (("paper", []), ("tracked", ["--track-pace", args.track_pace])):
+            focused[(key, rule)] = work / f"focus-{rule}-{key}.json"
+            if not (args.skip_done and focused[(key, rule)].exists()):
+                rotate = ["--rotate-references"] if key.startswith("rotated") else []
+                run([rarm, "eval", "--benchmark", path, "--model", model, "--baselines", "none", "--modes",
+                     "binary,ungated", "--no-audit", "--focus", *flags, *rotate, "--json", focused[(key, rule)],
+                     *clean_every, *common])
+
     write_page(json.loads(clean.read_text())["tasks"], adapted_results,
                [] if args.no_perturb else json.loads(perturbed.read_text())["tasks"], name, slack, unit,
                pixel_slack, args, work, docs, json.loads(by_mode.read_text()),
@@ -432,7 +468,8 @@ def main() -> None:
                {split: json.loads(path.read_text())["tasks"] for split, path in rotated.items()},
                {key: json.loads(path.read_text())["tasks"] for key, path in tracked.items()},
                {key: json.loads(path.read_text())["tasks"] for key, path in mapped.items()
-                if not (args.no_perturb and key.startswith("perturbed"))})
+                if not (args.no_perturb and key.startswith("perturbed"))},
+               {key: json.loads(path.read_text())["tasks"] for key, path in focused.items()})
 
 
 def score_rollouts(rarm: pathlib.Path, model: pathlib.Path, manifest: pathlib.Path, out: pathlib.Path,
@@ -505,7 +542,8 @@ def choose_pixel_slack(rarm: pathlib.Path, sim: pathlib.Path, model: pathlib.Pat
 def write_page(clean: list[dict], adapted: list[dict], perturbed: list[dict], name: str, slack: float, unit: str,
                pixel_slack: float, args, work: pathlib.Path, docs: pathlib.Path,
                by_mode: list[dict], validation: list[dict], rotated: dict[str, list[dict]],
-               tracked: dict[str, list[dict]], mapped: dict[str, list[dict]]) -> None:
+               tracked: dict[str, list[dict]], mapped: dict[str, list[dict]],
+               focused: dict[tuple[str, str], list[dict]]) -> None:
     tasks = [r["task"] for r in clean if r["task"] != "mean" and r["comparator"] == name]
     comparators = list(dict.fromkeys(r["comparator"] for r in clean))
     order = [c for c in comparators if c == "pixels"] + [c for c in comparators if c.endswith("untrained")] + [name]
@@ -570,6 +608,12 @@ def write_page(clean: list[dict], adapted: list[dict], perturbed: list[dict], na
                               {labels["test"]: mean_of, labels["rotated-test"]: means_on(rotated["test"]),
                                labels["rotated-validation"]: means_on(rotated["validation"])},
                               {labels[key]: means_on(results) for key, results in tracked.items()})
+    whole = {(labels["test"], "paper"): mean_of, (labels["test"], "tracked"): means_on(tracked["test"])}
+    for split in ("test", "validation"):
+        whole[(labels[f"rotated-{split}"], "paper")] = means_on(rotated[split])
+        whole[(labels[f"rotated-{split}"], "tracked")] = means_on(tracked[f"rotated-{split}"])
+    lines += focus_section(name, args.track_pace, whole,
+                           {(labels[key], rule): means_on(results) for (key, rule), results in focused.items()})
     lines += ["", "## Reward-hacking probes (binary; reward relative to the mean success reward)", "",
               "| task | comparator | frozen ↓ | shuffled ↓ | reversed reference ↓ | other task ↓ |", "|---|---|---|---|---|---|"]
     for r in everything:

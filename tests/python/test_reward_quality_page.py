@@ -1,9 +1,9 @@
 # SPDX-License-Identifier: Apache-2.0
 """tools/reward_quality.py's tables: rewards by failure mode, test split beside validation split, all references
 beside the given one, match tracking beside the paper's rule, perturbations and clean rollouts without and with
-colour matching (hand-made rows)."""
-from reward_quality import (failure_mode_table, frame_maps_section, perturbed_section, reference_spread,
-                            rotated_section, tracking_section, validation_section)
+colour matching, whole frames beside focused ones (hand-made rows)."""
+from reward_quality import (failure_mode_table, focus_section, frame_maps_section, perturbed_section,
+                            reference_spread, rotated_section, tracking_section, validation_section)
 
 
 def row(task, role, reward, mode="none", policy="success", progress=1.0):
@@ -149,3 +149,20 @@ def test_frame_maps_section_sets_the_mapped_means_beside_the_tracked():
             "0.60 / 0.60 / 0.60 |") in lines
     # The verdict is the aligned and matched model's.
     assert "- voc 0.73 (target >= 0.8): missed" in lines
+
+
+def test_focus_section_sets_the_focused_means_beside_the_whole_frames():
+    def means(voc, ratio):
+        return {"voc": voc, "reversed_voc": -0.5, "progress_voc": 0.9, "failure_success_ratio": ratio, "auc": 0.6}
+
+    whole = {"model": means(0.60, 0.76), "pixels": means(0.20, 0.81)}
+    focused = {"model": means(0.70, 0.70)}
+    key = ("test, every reference", "tracked")
+    lines = focus_section("model", 2.0, {key: lambda c, mode: whole[c]}, {key: lambda c, mode: focused[c]})
+    assert "## Focus (beyond the paper): `--focus`" in lines
+    assert ("| test, every reference | tracked | ungated | 0.60 / 0.70 | -0.50 / -0.50 | 0.76 / 0.70 | "
+            "0.60 / 0.60 |") in lines
+    # The verdict is the focused model's against the pixel baseline on whole frames, which --focus does not crop.
+    assert "`model` focused and tracked (binary), test, every reference:" in lines
+    assert "- failure success ratio 0.70 (target <= 0.5): missed" in lines
+    assert "- beats the pixel baseline on 2 of 4 mean metrics (voc, failure_success_ratio)" in lines
