@@ -46,7 +46,6 @@ FocusWindow focus_window(const ViewTemplate& view) {
   if (x1 < 0) return {};
   const int least = static_cast<int>(std::ceil(kMinFocusSide * kAlignmentSize));
   const int side = std::max({x1 - x0 + 1, y1 - y0 + 1, least});
-  if (side >= kAlignmentSize) return {};
   // Centred on the region, in whole pixels of the grid the still view was found on.
   auto start = [&](int lo, int hi) { return std::clamp((lo + hi + 1 - side) / 2, 0, kAlignmentSize - side); };
   return {static_cast<double>(start(x0, x1)) / kAlignmentSize, static_cast<double>(start(y0, y1)) / kAlignmentSize,
