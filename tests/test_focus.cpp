@@ -14,6 +14,7 @@
 #include "rarm/focus.h"
 #include "rarm/reference.h"
 #include "rarm/session.h"
+#include "rarm/video.h"
 
 namespace rarm {
 namespace {
