@@ -147,15 +147,18 @@ def verdict(m: dict, pixels: dict) -> list[str]:
 SPLIT_KEYS = [(k, h) for k, h in METRICS if k != "progress_voc"]
 
 
+def cells(runs: list[dict]) -> str:
+    """One table cell per metric of SPLIT_KEYS, each the runs' values joined by " / "."""
+    return " | ".join(" / ".join(fmt(run.get(k)) for run in runs) for k, _ in SPLIT_KEYS)
+
+
 def split_table(comparators: list[str], test_mean, validation_mean) -> list[str]:
     """Binary and ungated means of every comparator, each cell test / validation."""
     lines = ["| reward | comparator | " + " | ".join(f"{h} (test / val.)" for _, h in SPLIT_KEYS) + " |",
              "|---|---|" + "---|" * len(SPLIT_KEYS)]
     for mode in ("binary", "ungated"):
         for c in comparators:
-            test, val = test_mean(c, mode), validation_mean(c, mode)
-            lines.append(f"| {mode} | {c} | "
-                         + " | ".join(f"{fmt(test.get(k))} / {fmt(val.get(k))}" for k, _ in SPLIT_KEYS) + " |")
+            lines.append(f"| {mode} | {c} | {cells([test_mean(c, mode), validation_mean(c, mode)])} |")
     return lines
 
 
@@ -217,9 +220,8 @@ def tracking_section(name: str, comparators: list[str], pace: float, untracked: 
     for label in tracked:
         for mode in ("binary", "ungated"):
             for c in comparators:
-                before, after = untracked[label](c, mode), tracked[label](c, mode)
-                lines.append(f"| {label} | {mode} | {c} | " + " | ".join(
-                    f"{fmt(before.get(k))} / {fmt(after.get(k))}" for k, _ in SPLIT_KEYS) + " |")
+                runs = [untracked[label](c, mode), tracked[label](c, mode)]
+                lines.append(f"| {label} | {mode} | {c} | {cells(runs)} |")
     for label, means in tracked.items():
         lines += ["", f"`{name}` tracked (binary), {label}:"]
         lines += verdict(means(name, "binary"), means("pixels", "binary"))
@@ -239,9 +241,8 @@ def focus_section(name: str, pace: float, whole: dict, focused: dict) -> list[st
              "|---|---|---|" + "---|" * len(SPLIT_KEYS)]
     for label, rule in focused:
         for mode in ("binary", "ungated"):
-            before, after = whole[(label, rule)](name, mode), focused[(label, rule)](name, mode)
-            lines.append(f"| {label} | {rule} | {mode} | " + " | ".join(
-                f"{fmt(before.get(k))} / {fmt(after.get(k))}" for k, _ in SPLIT_KEYS) + " |")
+            runs = [whole[(label, rule)](name, mode), focused[(label, rule)](name, mode)]
+            lines.append(f"| {label} | {rule} | {mode} | {cells(runs)} |")
     for label, rule in focused:
         if rule == "tracked":
             lines += ["", f"`{name}` focused and tracked (binary), {label}:"]
@@ -297,9 +298,7 @@ def frame_maps_section(name: str, pace: float, tracked, matched, aligned) -> lis
              + " |", "|---|---|" + "---|" * len(SPLIT_KEYS)]
     for mode in ("binary", "ungated"):
         for c in ("pixels", name):
-            runs = [tracked(c, mode), matched(c, mode), aligned(c, mode)]
-            lines.append(f"| {mode} | {c} | " + " | ".join(
-                " / ".join(fmt(run.get(k)) for run in runs) for k, _ in SPLIT_KEYS) + " |")
+            lines.append(f"| {mode} | {c} | {cells([tracked(c, mode), matched(c, mode), aligned(c, mode)])} |")
     lines += ["", f"`{name}` tracked, aligned and colour-matched (binary), test split with its given references:"]
     lines += verdict(aligned(name, "binary"), aligned("pixels", "binary"))
     return lines
