@@ -39,7 +39,9 @@ int run_calibrate(const std::vector<std::string>& argv) {
     std::printf("focus         left %.4g, top %.4g, side %.4g (of the frame's width and height)\n", w.left, w.top,
                 w.side);
   }
-  std::printf("slack         %.6g (score units)", reference->slack());
+  const SlackUnit unit = settings.options.slack_unit.value_or(config.gate_slack_unit);
+  std::printf("slack         %.6g (score units%s)", reference->slack(),
+              unit == SlackUnit::kStep ? "; the mean of the clips' own slacks" : "");
   if (reference->score_spread() > 0) {
     std::printf(" = %.4g x score spread", reference->slack() / reference->score_spread());
   }

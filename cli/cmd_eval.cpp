@@ -46,7 +46,7 @@ std::string file_stem(const std::string& path) { return std::filesystem::path(pa
 // pixels and mixtures at their own slack where one is given.
 std::vector<eval::Comparator> comparators(const std::shared_ptr<const Model>& model, const std::string& list,
                                           Precision precision, std::optional<double> pixel_slack,
-                                          std::optional<double> mixture_slack) {
+                                          SlackUnit pixel_slack_unit, std::optional<double> mixture_slack) {
   std::vector<eval::Comparator> out = {eval::model_comparator(file_stem(model->path()), model)};
   const std::vector<std::string> baselines = split_list(list);
   if (baselines.empty()) throw UsageError("--baselines needs pixels, checkpoint paths, mixtures or none");
@@ -54,10 +54,10 @@ std::vector<eval::Comparator> comparators(const std::shared_ptr<const Model>& mo
   for (const std::string& baseline : baselines) {
     if (baseline == "none") throw UsageError("--baselines none cannot be combined with other baselines");
     eval::Comparator comparator = comparator_from_spec(baseline, *model, precision);
-    const std::optional<double> slack = baseline == "pixels" ? pixel_slack
-                                        : is_mixture(baseline) ? mixture_slack
-                                                               : std::nullopt;
-    out.push_back(slack ? with_spread_slack(std::move(comparator), *slack) : std::move(comparator));
+    const bool pixels = baseline == "pixels";
+    const std::optional<double> slack = pixels ? pixel_slack : is_mixture(baseline) ? mixture_slack : std::nullopt;
+    const SlackUnit unit = pixels ? pixel_slack_unit : SlackUnit::kSpread;
+    out.push_back(slack ? with_slack(std::move(comparator), *slack, unit) : std::move(comparator));
   }
   std::set<std::string> names;
   for (const eval::Comparator& c : out) {
@@ -94,8 +94,11 @@ int run_eval(const std::vector<std::string>& argv) {
                     "through the same gate), a checkpoint path, or A+B+... (the mean of those comparators' "
                     "scores, each in units of its spread); none for the model alone (default pixels)");
   parser.add_option("pixel-slack", "K",
-                    "the pixel baseline's own slack in units of its score spread (rarm choose-slack --pixels); "
-                    "default: the slack the model gets");
+                    "the pixel baseline's own slack in units of its score spread (rarm choose-slack --pixels), or "
+                    "in --pixel-slack-unit; default: the slack the model gets");
+  parser.add_option("pixel-slack-unit", "UNIT",
+                    "unit of --pixel-slack: spread (default), score or step (as --slack-unit)",
+                    {"score", "spread", "step"});
   parser.add_option("mixture-slack", "K",
                     "the mixtures' own slack in units of their score spread (rarm choose-slack --mixture); "
                     "default: the slack the model gets");
@@ -149,8 +152,10 @@ int run_eval(const std::vector<std::string>& argv) {
   if (pixel_slack && *pixel_slack < 0) throw UsageError("--pixel-slack must be >= 0");
   const std::optional<double> mixture_slack = args.get_double("mixture-slack");
   if (mixture_slack && *mixture_slack < 0) throw UsageError("--mixture-slack must be >= 0");
-  const std::vector<eval::Comparator> compared =
-      comparators(model, args.get("baselines", "pixels"), precision(args), pixel_slack, mixture_slack);
+  if (args.has("pixel-slack-unit") && !pixel_slack) throw UsageError("--pixel-slack-unit needs --pixel-slack");
+  const SlackUnit pixel_slack_unit = parse_slack_unit(args.get("pixel-slack-unit", "spread"));
+  const std::vector<eval::Comparator> compared = comparators(model, args.get("baselines", "pixels"), precision(args),
+                                                             pixel_slack, pixel_slack_unit, mixture_slack);
 
   ProgressBar bar("eval", "rollouts", !args.has("quiet"));
   options.progress = [&](int64_t done, int64_t total) { bar.update(done, total); };

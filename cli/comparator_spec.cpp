@@ -38,11 +38,11 @@ eval::Comparator comparator_from_spec(const std::string& spec, const Model& mode
   return eval::mixture_comparator(name, std::move(members), model.config());
 }
 
-eval::Comparator with_spread_slack(eval::Comparator comparator, double slack) {
-  comparator.calibrate = [calibrate = comparator.calibrate, slack](
+eval::Comparator with_slack(eval::Comparator comparator, double slack, SlackUnit unit) {
+  comparator.calibrate = [calibrate = comparator.calibrate, slack, unit](
                              const std::vector<const std::vector<Image>*>& references, eval::ScoringOptions options) {
     options.reference.slack = slack;
-    options.reference.slack_unit = SlackUnit::kSpread;
+    options.reference.slack_unit = unit;
     return calibrate(references, options);
   };
   return comparator;

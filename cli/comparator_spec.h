@@ -18,7 +18,7 @@ eval::Comparator comparator_from_spec(const std::string& spec, const Model& mode
 /// Whether `spec` names a mixture.
 bool is_mixture(const std::string& spec);
 
-/// `comparator`, calibrated with slack `slack` in units of its score spread whatever the scoring options say.
-eval::Comparator with_spread_slack(eval::Comparator comparator, double slack);
+/// `comparator`, calibrated with slack `slack` in `unit` whatever the scoring options say.
+eval::Comparator with_slack(eval::Comparator comparator, double slack, SlackUnit unit);
 
 }  // namespace rarm::cli

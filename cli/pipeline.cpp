@@ -19,9 +19,10 @@ void add_reference_options(ArgParser& parser) {
   parser.add_option("window-step", "N", "reference clips start every N frames (default 1)");
   parser.add_option("slack", "X", "slack of the confidence gate (default: the model's)");
   parser.add_option("slack-unit", "UNIT",
-                    "unit of --slack: score, or spread (multiples of the spread of the reference's "
-                    "self-scores); default: the model's",
-                    {"score", "spread"});
+                    "unit of --slack: score, spread (multiples of the spread of the reference's self-scores) "
+                    "or step (per clip, multiples of its self-score's drop to its adjacent clips; beyond the "
+                    "paper); default: the model's",
+                    {"score", "spread", "step"});
   parser.add_flag("focus",
                   "crop every frame, the reference's and the rollouts', to the square in which the demonstration "
                   "moves, no tighter than 3/4 of the frame's side, before the model sees it (beyond the paper; "

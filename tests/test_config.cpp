@@ -32,6 +32,8 @@ TEST(ModelConfig, RoundTripsThroughJson) {
   EXPECT_EQ(back.to_json(), c.to_json());
   EXPECT_EQ(back.grid(), 14);
   EXPECT_EQ(back.clip_tokens(), 5 * 16);
+  c.gate_slack_unit = SlackUnit::kStep;
+  EXPECT_EQ(ModelConfig::from_json(c.to_json()).gate_slack_unit, SlackUnit::kStep);
 }
 
 TEST(ModelConfig, RejectsMalformedJson) {

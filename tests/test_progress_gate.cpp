@@ -158,6 +158,22 @@ TEST(CalibrateGate, SpreadSlackIsInUnitsOfTheOffDiagonalSpread) {
   EXPECT_NEAR(c.thresholds[2], 0.1f, 1e-6);
 }
 
+TEST(CalibrateGate, StepSlackIsInUnitsOfEachClipsDropToItsAdjacentClips) {
+  const GateCalibration c = calibrate_gate(kSelfScores, 3, 0.5, SlackUnit::kStep);
+  ASSERT_EQ(c.thresholds.size(), 3u);
+  EXPECT_NEAR(c.thresholds[0], 0.5f, 1e-6);   // 0.9 − 0.5 × (0.9 − 0.1): its one neighbour, clip 1
+  EXPECT_NEAR(c.thresholds[1], 0.45f, 1e-6);  // 0.8 − 0.5 × (0.8 − 0.1): the lower of 0.1 and 0.3
+  EXPECT_NEAR(c.thresholds[2], 0.3f, 1e-6);   // its maximum is its neighbour's score: no slack
+  EXPECT_NEAR(c.slack, 0.25f, 1e-6);          // the mean of 0.4, 0.35 and 0
+  EXPECT_NEAR(c.score_spread, 0.1f, 1e-6);
+}
+
+TEST(CalibrateGate, OneClipHasNoStepSlack) {
+  const GateCalibration c = calibrate_gate({0.7f}, 1, 3.0, SlackUnit::kStep);
+  EXPECT_EQ(c.slack, 0.0f);
+  EXPECT_EQ(c.thresholds, std::vector<float>{0.7f});
+}
+
 TEST(CalibrateGate, OneClipHasProgressOneAndNoSpread) {
   const GateCalibration c = calibrate_gate({0.7f}, 1, 3.0, SlackUnit::kSpread);
   EXPECT_EQ(c.progress_labels, std::vector<float>{1.0f});
@@ -201,6 +217,13 @@ TEST(RewardMode, NamesRoundTrip) {
     EXPECT_EQ(parse_reward_mode(reward_mode_name(m)), m);
   }
   EXPECT_THROW(parse_reward_mode("gated"), Error);
+}
+
+TEST(SlackUnit, NamesRoundTrip) {
+  for (SlackUnit u : {SlackUnit::kScore, SlackUnit::kSpread, SlackUnit::kStep}) {
+    EXPECT_EQ(parse_slack_unit(slack_unit_name(u)), u);
+  }
+  EXPECT_THROW(parse_slack_unit("percent"), Error);
 }
 
 }  // namespace

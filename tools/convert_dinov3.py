@@ -334,7 +334,7 @@ def parse_args(argv=None):
     parser.add_argument("--image-std", type=float, nargs=3, default=IMAGENET_STD, metavar=("R", "G", "B"))
     for field, default in HEAD_DEFAULTS.items():
         parser.add_argument("--" + field.replace("_", "-"), type=type(default),
-                            choices=("score", "spread") if field == "gate_slack_unit" else None,
+                            choices=("score", "spread", "step") if field == "gate_slack_unit" else None,
                             help=f"fresh head only (default {default})")
     return parser.parse_args(argv)
 

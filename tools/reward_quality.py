@@ -27,9 +27,12 @@ Steps (all outputs under runs/reward-quality/, the page and its plots under docs
      9, each rollout matched to its reference;
  11. `rarm eval --focus` (focus, beyond the paper) of the shipped model alone, by the paper's rule and tracked as
      in step 9: the test split with its given references, and both splits with every reference in turn;
- 12. the page.
+ 12. `rarm eval --pixel-slack-unit step` (a per-clip gate, beyond the paper) of the pixel baseline beside the
+     shipped model, both tracked as in step 9, on the same three sets of references;
+ 13. the page.
 Every comparator runs through the same gate: the learned ones with the shipped model's default slack, the
-pixel baseline with the slack the same rule chose for it (both in spread units).
+pixel baseline with the slack the same rule chose for it (both in spread units); step 12 gives the pixel
+baseline a slack in step units instead, chosen on the validation split (models/README.md).
 """
 from __future__ import annotations
 
@@ -126,12 +129,15 @@ def mean_metrics(entries: list[dict]) -> dict:
     return out
 
 
-def verdict(m: dict, pixels: dict) -> list[str]:
+def verdict(m: dict, pixels: dict | None) -> list[str]:
+    """`m` against the targets and, unless `pixels` is None, against the pixel baseline's means `pixels`."""
     lines = []
     for key, (op, target) in TARGETS.items():
         value = m.get(key)
         ok = value is not None and (value >= target if op == ">=" else value <= target)
         lines.append(f"- {key.replace('_', ' ')} {fmt(value)} (target {op} {target}): {'met' if ok else 'missed'}")
+    if pixels is None:
+        return lines
     better = []
     for key, _ in METRICS:
         if key == "progress_voc" or m.get(key) is None or pixels.get(key) is None:
@@ -250,6 +256,37 @@ def focus_section(name: str, pace: float, whole: dict, focused: dict) -> list[st
     return lines
 
 
+def step_gate_section(name: str, pace: float, spread_slack: float, step_slack: float, tracked: dict,
+                      stepped: dict) -> list[str]:
+    """Binary means, tracked at `pace`, of the shipped model and of the pixel baseline gated in spread units
+    (`tracked`: a mean function per set of references, comparator × mode → metrics) and in step units
+    (`stepped`, the same keys)."""
+    lines = ["", "## A per-clip gate for the pixel baseline (beyond the paper): `--pixel-slack-unit step`", "",
+             "The paper's gate takes one slack Δ off every reference clip's self-score maximum. In step units each "
+             "clip j gets its own, κ times how far its self-score maximum drops to the less similar of its adjacent "
+             "reference clips: loose where the demonstration changes fast, tight where it keeps still. Here the "
+             f"pixel baseline gets κ = {step_slack:g} in step units (chosen on the validation split) beside its "
+             f"{spread_slack:g} in spread units; the model keeps its own gate. Binary reward, tracked (`--track-pace "
+             f"{pace:g}`), mean over the four tasks.", "",
+             "| references | comparator | gate | " + " | ".join(h for _, h in SPLIT_KEYS)
+             + " | success reward | failure reward |", "|---|---|---|" + "---|" * (len(SPLIT_KEYS) + 2)]
+
+    def row(label: str, comparator: str, gate: str, m: dict) -> str:
+        return (f"| {label} | {comparator} | {gate} | {cells([m])} | {fmt(m.get('success_reward'))} | "
+                f"{fmt(m.get('failure_reward'))} |")
+
+    for label in stepped:
+        lines.append(row(label, name, "its default", stepped[label](name, "binary")))
+        lines.append(row(label, "pixels", f"{spread_slack:g} spread", tracked[label]("pixels", "binary")))
+        lines.append(row(label, "pixels", f"{step_slack:g} step", stepped[label]("pixels", "binary")))
+    for label, means in stepped.items():
+        lines += ["", f"`pixels` with the per-clip gate, {label}:"]
+        lines += verdict(means("pixels", "binary"), None)
+        lines += [f"`{name}` tracked against it:"]
+        lines += verdict(means(name, "binary"), means("pixels", "binary"))[len(TARGETS):]
+    return lines
+
+
 def perturbed_section(perturbed: list[dict], mapped: list[list[dict]], score_every: int) -> list[str]:
     """Binary means over the tasks on the perturbation subset, each cell as the paper scores it / with the
     rollouts colour-matched to the reference / aligned to its view and colour-matched (`mapped`: those two
@@ -344,6 +381,8 @@ def main() -> None:
                         help="scored step spacing of the perturbation runs (7 perturbations: kept cheaper)")
     parser.add_argument("--window-step", type=int, default=4)
     parser.add_argument("--track-pace", type=float, default=2.0, help="pace of the match-tracking runs (step 9)")
+    parser.add_argument("--pixel-step-slack", type=float, default=0.75,
+                        help="the pixel baseline's slack in step units (step 12; chosen on the validation split)")
     parser.add_argument("--no-perturb", action="store_true", help="skip the perturbation runs")
     parser.add_argument("--threads", type=int, default=2)
     parser.add_argument("--skip-done", action="store_true", help="reuse outputs of an interrupted run")
@@ -460,6 +499,16 @@ def main() -> None:
                      "binary,ungated", "--no-audit", "--focus", *flags, *rotate, "--json", focused[(key, rule)],
                      *clean_every, *common])
 
+    # The pixel baseline with a per-clip gate; the model as in step 9, so its rows repeat the tracked runs'.
+    stepped = {}
+    for key, path in (("test", manifest), ("rotated-test", manifest), ("rotated-validation", validation_manifest)):
+        stepped[key] = work / f"step-gate-{key}.json"
+        if not (args.skip_done and stepped[key].exists()):
+            rotate = ["--rotate-references"] if key.startswith("rotated") else []
+            run([rarm, "eval", "--benchmark", path, "--model", model, "--baselines", "pixels", "--pixel-slack",
+                 args.pixel_step_slack, "--pixel-slack-unit", "step", "--modes", "binary", "--no-audit",
+                 "--track-pace", args.track_pace, *rotate, "--json", stepped[key], *clean_every, *common])
+
     write_page(json.loads(clean.read_text())["tasks"], adapted_results,
                [] if args.no_perturb else json.loads(perturbed.read_text())["tasks"], name, slack, unit,
                pixel_slack, args, work, docs, json.loads(by_mode.read_text()),
@@ -468,7 +517,8 @@ def main() -> None:
                {key: json.loads(path.read_text())["tasks"] for key, path in tracked.items()},
                {key: json.loads(path.read_text())["tasks"] for key, path in mapped.items()
                 if not (args.no_perturb and key.startswith("perturbed"))},
-               {key: json.loads(path.read_text())["tasks"] for key, path in focused.items()})
+               {key: json.loads(path.read_text())["tasks"] for key, path in focused.items()},
+               {key: json.loads(path.read_text())["tasks"] for key, path in stepped.items()})
 
 
 def score_rollouts(rarm: pathlib.Path, model: pathlib.Path, manifest: pathlib.Path, out: pathlib.Path,
@@ -542,7 +592,7 @@ def write_page(clean: list[dict], adapted: list[dict], perturbed: list[dict], na
                pixel_slack: float, args, work: pathlib.Path, docs: pathlib.Path,
                by_mode: list[dict], validation: list[dict], rotated: dict[str, list[dict]],
                tracked: dict[str, list[dict]], mapped: dict[str, list[dict]],
-               focused: dict[tuple[str, str], list[dict]]) -> None:
+               focused: dict[tuple[str, str], list[dict]], stepped: dict[str, list[dict]]) -> None:
     tasks = [r["task"] for r in clean if r["task"] != "mean" and r["comparator"] == name]
     comparators = list(dict.fromkeys(r["comparator"] for r in clean))
     order = [c for c in comparators if c == "pixels"] + [c for c in comparators if c.endswith("untrained")] + [name]
@@ -613,6 +663,9 @@ def write_page(clean: list[dict], adapted: list[dict], perturbed: list[dict], na
         whole[(labels[f"rotated-{split}"], "tracked")] = means_on(tracked[f"rotated-{split}"])
     lines += focus_section(name, args.track_pace, whole,
                            {(labels[key], rule): means_on(results) for (key, rule), results in focused.items()})
+    lines += step_gate_section(name, args.track_pace, pixel_slack, args.pixel_step_slack,
+                               {labels[key]: means_on(tracked[key]) for key in stepped},
+                               {labels[key]: means_on(results) for key, results in stepped.items()})
     lines += ["", "## Reward-hacking probes (binary; reward relative to the mean success reward)", "",
               "| task | comparator | frozen ↓ | shuffled ↓ | reversed reference ↓ | other task ↓ |", "|---|---|---|---|---|---|"]
     for r in everything:

@@ -11,9 +11,13 @@ namespace rarm {
 enum class SlackUnit {
   kScore,   ///< in comparator score units (the paper's Δ)
   kSpread,  ///< in multiples of the spread of the reference's self-comparison scores
+  /// Per reference clip, in multiples of how far its self-score m_j drops to the less similar of its adjacent
+  /// reference clips (beyond the paper): a clip where the demonstration changes fast gets a loose threshold, a
+  /// still one a tight threshold. Adjacent clips are `window_step` frames apart, so the unit follows it.
+  kStep,
 };
 
-/// "score" or "spread"; `parse_slack_unit` throws rarm::Error(kArgument) for anything else.
+/// "score", "spread" or "step"; `parse_slack_unit` throws rarm::Error(kArgument) for anything else.
 const char* slack_unit_name(SlackUnit unit) noexcept;
 SlackUnit parse_slack_unit(const std::string& name);
 

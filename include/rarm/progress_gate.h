@@ -18,8 +18,9 @@ namespace rarm {
 struct GateCalibration {
   std::vector<float> progress_labels;  ///< π_j = j/(M−1); 1 when M = 1
   std::vector<float> self_max;         ///< m_j = max_k g(r_j, r_k), k including j
-  std::vector<float> thresholds;       ///< δ_j = m_j − Δ
-  float slack = 0.0f;                  ///< Δ in score units (a kSpread slack times `score_spread`)
+  std::vector<float> thresholds;       ///< δ_j = m_j − Δ_j
+  /// Δ in score units: a kSpread slack times `score_spread`; with kStep, whose Δ_j differ per clip, their mean.
+  float slack = 0.0f;
   /// Standard deviation of the off-diagonal self-scores g(r_j, r_k), j ≠ k; 0 when M = 1.
   float score_spread = 0.0f;
 };

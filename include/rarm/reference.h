@@ -75,7 +75,7 @@ class Reference {
   const std::vector<float>& progress_labels() const noexcept;  ///< π_j
   const std::vector<float>& self_max() const noexcept;         ///< m_j
   const std::vector<float>& thresholds() const noexcept;       ///< δ_j
-  /// Δ in score units (the slack after converting a `kSpread` slack).
+  /// Δ in score units (the slack after converting a `kSpread` slack; with `kStep`, the mean over the clips).
   float slack() const noexcept;
   /// Standard deviation of the off-diagonal self-comparison scores g(r_j, r_k), j ≠ k (0 if M = 1).
   float score_spread() const noexcept;

@@ -76,13 +76,19 @@ std::array<double, 3> shortest_decimals(const std::array<float, 3>& v) {
 }  // namespace
 
 const char* slack_unit_name(SlackUnit unit) noexcept {
-  return unit == SlackUnit::kScore ? "score" : "spread";
+  switch (unit) {
+    case SlackUnit::kScore: return "score";
+    case SlackUnit::kSpread: return "spread";
+    case SlackUnit::kStep: return "step";
+  }
+  return "unknown";
 }
 
 SlackUnit parse_slack_unit(const std::string& name) {
-  if (name == slack_unit_name(SlackUnit::kScore)) return SlackUnit::kScore;
-  if (name == slack_unit_name(SlackUnit::kSpread)) return SlackUnit::kSpread;
-  fail(ErrorCode::kArgument, "slack unit must be \"score\" or \"spread\", got \"", name, "\"");
+  for (SlackUnit unit : {SlackUnit::kScore, SlackUnit::kSpread, SlackUnit::kStep}) {
+    if (name == slack_unit_name(unit)) return unit;
+  }
+  fail(ErrorCode::kArgument, "slack unit must be \"score\", \"spread\" or \"step\", got \"", name, "\"");
 }
 
 ModelConfig ModelConfig::from_json(const std::string& text) {
@@ -122,8 +128,8 @@ ModelConfig ModelConfig::from_json(const std::string& text) {
   c.comparator_proj_dim = get_int(j, "comparator_proj_dim", 1, 8192);
   c.gate_slack = get_double(j, "gate_slack");
   const Json& unit = field(j, "gate_slack_unit");
-  need(unit.is_string() && (unit == "score" || unit == "spread"), "gate_slack_unit",
-       "must be \"score\" or \"spread\"");
+  need(unit.is_string() && (unit == "score" || unit == "spread" || unit == "step"), "gate_slack_unit",
+       "must be \"score\", \"spread\" or \"step\"");
   c.gate_slack_unit = parse_slack_unit(unit.get<std::string>());
   c.validate();
   return c;

@@ -23,6 +23,20 @@ float stddev_off_diagonal(const std::vector<float>& scores, int m) {
   return static_cast<float>(std::sqrt(std::max(0.0, sum_sq / count - mean * mean)));
 }
 
+// One unit of slack at reference clip j, whose self-score row is `row` (M scores) with maximum `self_max`.
+double slack_unit_size(const float* row, int j, int m, float self_max, float score_spread, SlackUnit unit) {
+  switch (unit) {
+    case SlackUnit::kScore: return 1.0;
+    case SlackUnit::kSpread: return score_spread;
+    case SlackUnit::kStep: {
+      if (m < 2) return 0.0;  // no adjacent clip: the reference does not change
+      const float left = j > 0 ? row[j - 1] : row[j + 1], right = j + 1 < m ? row[j + 1] : row[j - 1];
+      return static_cast<double>(self_max) - std::min(left, right);
+    }
+  }
+  return 0.0;
+}
+
 }  // namespace
 
 const char* reward_mode_name(RewardMode mode) noexcept {
@@ -60,13 +74,17 @@ GateCalibration calibrate_gate(const std::vector<float>& self_scores, int clip_c
   }
   GateCalibration c;
   c.score_spread = stddev_off_diagonal(self_scores, M);
-  c.slack = static_cast<float>(unit == SlackUnit::kScore ? slack : slack * c.score_spread);
+  double slack_sum = 0;
   for (int j = 0; j < M; ++j) {
-    const auto row = self_scores.begin() + static_cast<ptrdiff_t>(j) * M;
-    c.self_max.push_back(*std::max_element(row, row + M));
-    c.thresholds.push_back(c.self_max.back() - c.slack);
+    const float* row = self_scores.data() + static_cast<ptrdiff_t>(j) * M;
+    const float self_max = *std::max_element(row, row + M);
+    const float clip_slack = static_cast<float>(slack * slack_unit_size(row, j, M, self_max, c.score_spread, unit));
+    c.self_max.push_back(self_max);
+    c.thresholds.push_back(self_max - clip_slack);
     c.progress_labels.push_back(M == 1 ? 1.0f : static_cast<float>(j) / static_cast<float>(M - 1));
+    slack_sum += clip_slack;
   }
+  c.slack = static_cast<float>(slack_sum / M);
   return c;
 }
 

@@ -229,6 +229,15 @@ def test_reference_options(model, demo):
     np.testing.assert_allclose(dense.thresholds, dense.self_max - 0.25, atol=1e-6)
     spread = rarm.Reference.from_frames(demo, model, slack=2.0, slack_unit="spread")
     assert spread.slack == pytest.approx(2.0 * spread.score_spread, rel=1e-5)
+    step = rarm.Reference.from_frames(demo, model, slack=0.5, slack_unit="step")
+    scores, best = np.asarray(step.self_scores), np.asarray(step.self_max)
+    clips = np.arange(len(best))
+    adjacent = np.minimum(scores[clips, np.maximum(clips - 1, 0)], scores[clips, np.minimum(clips + 1, clips[-1])])
+    adjacent[0], adjacent[-1] = scores[0, 1], scores[-1, -2]
+    drops = best - adjacent
+    assert drops.min() < 0.5 * drops.max()  # the clips' slacks differ, as a single Δ's would not
+    np.testing.assert_allclose(step.thresholds, best - 0.5 * drops, atol=1e-6)
+    assert step.slack == pytest.approx(0.5 * drops.mean(), rel=1e-5)
     with pytest.raises(rarm.Error, match="slack unit") as error:
         rarm.Reference.from_frames(demo, model, slack_unit="sigma")
     assert error.value.code == "argument"

@@ -182,6 +182,13 @@ def test_calibrate(videos, tmp_path):
                                     "--slack", 0.25, "--quiet").stdout)
     assert all(math.isclose(t[4], t[3] - 0.25, abs_tol=2e-4) for t in tighter)
 
+    per_clip = run("calibrate", "--reference", videos["reference"], "--model", MODEL, "--slack", 0.5,
+                   "--slack-unit", "step", "--quiet").stdout
+    mean = re.search(r"^slack\s+(\S+) \(score units; the mean of the clips' own slacks\)", per_clip, re.M)
+    slacks = [t[3] - t[4] for t in calibration_table(per_clip)]
+    assert mean and math.isclose(float(mean[1]), sum(slacks) / len(slacks), abs_tol=2e-4)
+    assert max(slacks) - min(slacks) > 1e-3  # each clip its own slack
+
 
 def self_replay(stdout):
     """(pass fraction, passed, clips), (match fraction, matched, clips, mean |j* − j|) from rarm calibrate."""
@@ -547,6 +554,15 @@ def test_eval_pixel_slack_applies_to_the_pixel_baseline_only(tmp_path, videos):
     assert wide["success_final_progress"] >= narrow["success_final_progress"]
     assert wide["success_final_progress"] > 0
     assert "--pixel-slack must be >= 0" in run(*common, "--pixel-slack", -1, expect=2).stderr
+    assert "--pixel-slack-unit needs --pixel-slack" in run(*common, "--pixel-slack-unit", "step", expect=2).stderr
+    # Pixel scores lie in [-2, 2]: Δ = 4 in score units passes every match, as no gate would; 1 spread does not.
+    for unit, slack in (("score", 4), ("spread", 1)):
+        run(*common, "--pixel-slack", slack, "--pixel-slack-unit", unit, "--modes", "binary,ungated",
+            "--json", tmp_path / f"{unit}.json")
+    pixels = {unit: next(t["modes"] for t in json.loads((tmp_path / f"{unit}.json").read_text())["tasks"]
+                         if t["comparator"] == "pixels" and t["task"] != "mean") for unit in ("score", "spread")}
+    assert pixels["score"]["binary"]["clean"] == pixels["score"]["ungated"]["clean"]
+    assert pixels["spread"]["binary"]["clean"] != pixels["spread"]["ungated"]["clean"]
 
 
 def test_eval_rejects_a_manifest_without_reference(tmp_path):

@@ -2,7 +2,7 @@
 """tools/reward_quality.py's tables: rewards by failure mode, test split beside validation split, all references
 beside the given one, match tracking beside the paper's rule, perturbations and clean rollouts without and with
 colour matching, whole frames beside focused ones (hand-made rows)."""
-from reward_quality import (failure_mode_table, focus_section, frame_maps_section, perturbed_section,
+from reward_quality import (failure_mode_table, focus_section, frame_maps_section, perturbed_section, step_gate_section,
                             reference_spread, rotated_section, tracking_section, validation_section)
 
 
@@ -166,3 +166,23 @@ def test_focus_section_sets_the_focused_means_beside_the_whole_frames():
     assert "`model` focused and tracked (binary), test, every reference:" in lines
     assert "- failure success ratio 0.70 (target <= 0.5): missed" in lines
     assert "- beats the pixel baseline on 2 of 4 mean metrics (voc, failure_success_ratio)" in lines
+
+
+def test_step_gate_section_sets_the_step_gated_pixels_beside_the_model_and_the_spread_gate():
+    def means(voc, ratio, success):
+        return {"voc": voc, "reversed_voc": -0.3, "progress_voc": 0.9, "failure_success_ratio": ratio, "auc": 0.7,
+                "success_reward": success, "failure_reward": success * ratio}
+
+    spread = {"model": means(0.60, 0.76, 8.0), "pixels": means(0.20, 1.20, 0.5)}
+    step = {"model": means(0.60, 0.76, 8.0), "pixels": means(0.87, 0.67, 11.0)}
+    lines = step_gate_section("model", 2.0, 2.25, 0.75, {"test, every reference": lambda c, mode: spread[c]},
+                              {"test, every reference": lambda c, mode: step[c]})
+    assert "## A per-clip gate for the pixel baseline (beyond the paper): `--pixel-slack-unit step`" in lines
+    assert "| test, every reference | model | its default | 0.60 | -0.30 | 0.76 | 0.70 | 8.00 | 6.08 |" in lines
+    assert "| test, every reference | pixels | 2.25 spread | 0.20 | -0.30 | 1.20 | 0.70 | 0.50 | 0.60 |" in lines
+    assert "| test, every reference | pixels | 0.75 step | 0.87 | -0.30 | 0.67 | 0.70 | 11.00 | 7.37 |" in lines
+    # The step-gated pixels against the targets, then the model against them (no targets repeated).
+    start = lines.index("`pixels` with the per-clip gate, test, every reference:")
+    assert lines[start + 1] == "- voc 0.87 (target >= 0.8): met"
+    assert lines[start + 4] == "`model` tracked against it:"
+    assert lines[start + 5] == "- beats the pixel baseline on 0 of 4 mean metrics"

@@ -68,7 +68,7 @@ class ModelConfig:
         need(1 <= self.pool_grid <= self.grid, "pool_grid must be 1..image_size/patch_size")
         need(self.lora_rank == 0 or (math.isfinite(self.lora_alpha) and self.lora_alpha != 0),
              "lora_alpha must be finite and non-zero when lora_rank > 0")
-        need(self.gate_slack_unit in ("score", "spread"), "gate_slack_unit must be score or spread")
+        need(self.gate_slack_unit in ("score", "spread", "step"), "gate_slack_unit must be score, spread or step")
 
     def to_json(self) -> str:
         d = dataclasses.asdict(self)
