@@ -168,6 +168,19 @@ TEST(CalibrateGate, StepSlackIsInUnitsOfEachClipsDropToItsAdjacentClips) {
   EXPECT_NEAR(c.score_spread, 0.1f, 1e-6);
 }
 
+TEST(CalibrateGate, StepSlackOfAnEdgeClipIsItsDropToItsOneNeighbour) {
+  // The edge clips score themselves below their neighbour: only the neighbour counts.
+  const GateCalibration c = calibrate_gate({0.2f, 0.3f, 0.1f,   //
+                                            0.3f, 0.9f, 0.3f,   //
+                                            0.1f, 0.3f, 0.2f},
+                                           3, 1.0, SlackUnit::kStep);
+  EXPECT_EQ(c.self_max, (std::vector<float>{0.3f, 0.9f, 0.3f}));
+  ASSERT_EQ(c.thresholds.size(), 3u);
+  EXPECT_NEAR(c.thresholds[0], 0.3f, 1e-6);
+  EXPECT_NEAR(c.thresholds[1], 0.3f, 1e-6);
+  EXPECT_NEAR(c.thresholds[2], 0.3f, 1e-6);
+}
+
 TEST(CalibrateGate, OneClipHasNoStepSlack) {
   const GateCalibration c = calibrate_gate({0.7f}, 1, 3.0, SlackUnit::kStep);
   EXPECT_EQ(c.slack, 0.0f);

@@ -80,8 +80,9 @@ py::array_t<uint8_t> read_frames_array(const std::filesystem::path& path) {
 
 constexpr const char* kOptionsDoc =
     "Options: frame_stride (frames between a clip's frames; 0 = the model's), window_step (reference clips "
-    "start every window_step frames), slack (the gate's Δ; None = the model's), slack_unit (\"score\" or "
-    "\"spread\"; None = the model's), focus (crop every frame to the square in which the demonstration "
+    "start every window_step frames), slack (the gate's Δ; None = the model's), slack_unit (\"score\", "
+    "\"spread\" or \"step\": per clip, times its self-score's drop to its adjacent clips, beyond the paper; "
+    "None = the model's), focus (crop every frame to the square in which the demonstration "
     "moves, beyond the paper), threads, progress (called as progress(done, total): frames encoded, "
     "then clips calibrated). model=None loads Model.default().";
 

@@ -555,9 +555,10 @@ def test_eval_pixel_slack_applies_to_the_pixel_baseline_only(tmp_path, videos):
     assert wide["success_final_progress"] > 0
     assert "--pixel-slack must be >= 0" in run(*common, "--pixel-slack", -1, expect=2).stderr
     assert "--pixel-slack-unit needs --pixel-slack" in run(*common, "--pixel-slack-unit", "step", expect=2).stderr
-    # Pixel scores lie in [-2, 2]: Δ = 4 in score units passes every match, as no gate would; 1 spread does not.
-    for unit, slack in (("score", 4), ("spread", 1)):
-        run(*common, "--pixel-slack", slack, "--pixel-slack-unit", unit, "--modes", "binary,ungated",
+    # A pixel score is at most 2 (a clip against itself) and these videos' best matches score above 0: Δ = 2 in score
+    # units passes every match, as no gate would; 2 spreads do not.
+    for unit in ("score", "spread"):
+        run(*common, "--pixel-slack", 2, "--pixel-slack-unit", unit, "--modes", "binary,ungated",
             "--json", tmp_path / f"{unit}.json")
     pixels = {unit: next(t["modes"] for t in json.loads((tmp_path / f"{unit}.json").read_text())["tasks"]
                          if t["comparator"] == "pixels" and t["task"] != "mean") for unit in ("score", "spread")}
