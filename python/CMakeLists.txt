@@ -21,6 +21,7 @@ set(RARM_PYTHON_PACKAGE_DIR ${CMAKE_BINARY_DIR}/python/rarm)
 pybind11_add_module(_rarm NO_EXTRAS
   src/bindings.cpp
   src/frames.cpp
+  src/gate_bindings.cpp
   src/model_bindings.cpp
   src/reference_bindings.cpp
   src/session_bindings.cpp)

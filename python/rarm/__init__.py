@@ -22,27 +22,34 @@ may be shared freely.
 Every failure raises ``rarm.Error`` (a RuntimeError) whose ``code`` names its kind: "io", "format", "shape",
 "config", "argument" or "internal".
 
-``RewardWrapper`` and ``VectorRewardWrapper`` put the reward into gym-style environments.
+``RewardWrapper`` and ``VectorRewardWrapper`` put the reward into gym-style environments. ``calibrate_gate`` and
+``ProgressGate`` apply the same gate and reward to score rows from a comparator of your own.
 """
 from ._rarm import (
     Error,
+    GateCalibration,
     Model,
     ModelConfig,
+    ProgressGate,
     Reference,
     RewardSession,
     Step,
     TensorDescription,
     __version__,
     active_isa,
+    calibrate_gate,
     read_frames,
     supported_isas,
+    tracking_window,
 )
 from .wrappers import RewardWrapper, VectorRewardWrapper
 
 __all__ = [
     "Error",
+    "GateCalibration",
     "Model",
     "ModelConfig",
+    "ProgressGate",
     "Reference",
     "RewardSession",
     "RewardWrapper",
@@ -51,6 +58,8 @@ __all__ = [
     "VectorRewardWrapper",
     "__version__",
     "active_isa",
+    "calibrate_gate",
     "read_frames",
     "supported_isas",
+    "tracking_window",
 ]

@@ -47,4 +47,5 @@ PYBIND11_MODULE(_rarm, module) {
   rarm::python::bind_model(module);
   rarm::python::bind_reference(module);
   rarm::python::bind_session(module);
+  rarm::python::bind_gate(module);  // after bind_session: it returns Steps
 }

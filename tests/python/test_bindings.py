@@ -489,6 +489,58 @@ def test_step_is_read_only(reference, rollout):
     assert "progress=" in repr(step)
 
 
+# --- ProgressGate: the reward rule on score rows of any comparator -----------------------------------------
+
+def test_calibrate_gate_gives_a_references_thresholds(model, demo):
+    for unit in ("score", "spread", "step"):
+        reference = rarm.Reference.from_frames(demo, model, slack=0.5, slack_unit=unit)
+        c = rarm.calibrate_gate(reference.self_scores, 0.5, slack_unit=unit)
+        np.testing.assert_array_equal(c.thresholds, reference.thresholds)
+        np.testing.assert_array_equal(c.self_max, reference.self_max)
+        np.testing.assert_array_equal(c.progress_labels, reference.progress_labels)
+        assert (c.slack, c.score_spread) == (reference.slack, reference.score_spread)
+
+
+@pytest.mark.parametrize("mode, pace", [("binary", 0.0), ("delta", 2.0), ("ungated", 1.0)])
+def test_progress_gate_replays_a_sessions_rows(reference, rollout, mode, pace):
+    session = rarm.RewardSession(reference, keep_scores=True, score_every=2, mode=mode, track_pace=pace)
+    steps = session.push_all(rollout)
+    window = rarm.tracking_window(pace, 2, 1)
+    gate = rarm.ProgressGate(reference.progress_labels, reference.thresholds, mode=mode, window=window)
+    replayed = [gate.score(s.scores) if s.scored else gate.skip() for s in steps]
+    fields = [(s.scored, s.reward, s.progress, s.matched_clip, s.confident) for s in steps]
+    assert fields == [(s.scored, s.reward, s.progress, s.matched_clip, s.confident) for s in replayed]
+    assert any(s.reward > 0 for s in steps)
+    assert gate.progress == steps[-1].progress and gate.clip_count == reference.clip_count
+    gate.reset()
+    assert gate.progress == 0.0
+
+
+def test_a_tracked_progress_gate_does_not_follow_a_lone_far_row():
+    labels, thresholds = np.linspace(0, 1, 4, dtype=np.float32), np.zeros(4, np.float32)
+    rows = [np.array(r, np.float32) for r in ([1, 0, 0, 0], [0, 0.5, 0, 1])]
+    paper, tracked = rarm.ProgressGate(labels, thresholds), rarm.ProgressGate(labels, thresholds, window=1)
+    assert [paper.score(r).matched_clip for r in rows] == [0, 3]
+    assert [tracked.score(r).matched_clip for r in rows] == [0, 1]  # one clip a step at most
+
+
+def test_progress_gate_and_calibrate_gate_reject_bad_shapes_and_names():
+    labels, thresholds = np.array([0.0, 0.5, 1.0], np.float32), np.zeros(3, np.float32)
+    gate = rarm.ProgressGate(labels, thresholds)
+    with pytest.raises(rarm.Error, match=r"row must be a 1-D array of 3 values, got shape \(4\)") as error:
+        gate.score(np.zeros(4, np.float32))
+    assert error.value.code == "shape"
+    assert gate.score(np.array([0.1, 0.9, 0.2], np.float32)).progress == 0.5  # the rejected row changed nothing
+    with pytest.raises(rarm.Error, match=r"thresholds must be a 1-D array of 3 values, got shape \(2\)"):
+        rarm.ProgressGate(labels, thresholds[:2])
+    with pytest.raises(rarm.Error, match="unknown reward mode 'gated'"):
+        rarm.ProgressGate(labels, thresholds, mode="gated")
+    with pytest.raises(rarm.Error, match=r"self_scores must be a square \(M, M\) array, got shape \(2, 3\)"):
+        rarm.calibrate_gate(np.zeros((2, 3), np.float32), 0.5)
+    with pytest.raises(rarm.Error, match="slack unit"):
+        rarm.calibrate_gate(np.zeros((2, 2), np.float32), 0.5, slack_unit="sigma")
+
+
 # --- Frames: views, never copies -------------------------------------------------------------------------
 
 def test_padded_rows_are_read_in_place(reference, rollout):
