@@ -60,29 +60,23 @@ Step skip(const ProgressGate& gate) {
   return step;
 }
 
+// A read-only view of one of the calibration's per-clip vectors, kept alive by the calibration `self`.
+template <std::vector<float> GateCalibration::*field>
+py::array_t<float> per_clip(py::object self) {
+  const std::vector<float>& values = self.cast<const GateCalibration&>().*field;
+  return readonly_view(values, {static_cast<py::ssize_t>(values.size())}, self);
+}
+
 }  // namespace
 
 void bind_gate(py::module_& module) {
   py::class_<GateCalibration>(module, "GateCalibration",
                               "What the confidence gate takes from a reference's self-comparison scores.")
-      .def_property_readonly(
-          "progress_labels", [](py::object self) {
-            const auto& c = self.cast<const GateCalibration&>();
-            return readonly_view(c.progress_labels, {static_cast<py::ssize_t>(c.progress_labels.size())}, self);
-          },
-          "π_j = j/(M−1), float32 (M,).")
-      .def_property_readonly(
-          "self_max", [](py::object self) {
-            const auto& c = self.cast<const GateCalibration&>();
-            return readonly_view(c.self_max, {static_cast<py::ssize_t>(c.self_max.size())}, self);
-          },
-          "m_j = max_k g(r_j, r_k), float32 (M,).")
-      .def_property_readonly(
-          "thresholds", [](py::object self) {
-            const auto& c = self.cast<const GateCalibration&>();
-            return readonly_view(c.thresholds, {static_cast<py::ssize_t>(c.thresholds.size())}, self);
-          },
-          "δ_j = m_j − Δ_j, float32 (M,).")
+      .def_property_readonly("progress_labels", &per_clip<&GateCalibration::progress_labels>,
+                             "π_j = j/(M−1), float32 (M,).")
+      .def_property_readonly("self_max", &per_clip<&GateCalibration::self_max>,
+                             "m_j = max_k g(r_j, r_k), float32 (M,).")
+      .def_property_readonly("thresholds", &per_clip<&GateCalibration::thresholds>, "δ_j = m_j − Δ_j, float32 (M,).")
       .def_readonly("slack", &GateCalibration::slack, "Δ in score units (in step units, the mean over the clips).")
       .def_readonly("score_spread", &GateCalibration::score_spread,
                     "Standard deviation of the off-diagonal self-scores (0 if M = 1).");
