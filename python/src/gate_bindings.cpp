@@ -42,7 +42,10 @@ GateCalibration calibrate(const FloatArray& self_scores, double slack, const std
 
 ProgressGate make_gate(const FloatArray& labels, const FloatArray& thresholds, const std::string& mode,
                        int window) {
-  std::vector<float> label_values = vector_of_length(labels, labels.size(), "progress_labels");
+  if (labels.ndim() != 1) {
+    throw Error(ErrorCode::kShape, "progress_labels must be a 1-D array, got shape " + shape_of(labels));
+  }
+  std::vector<float> label_values = to_vector(labels);
   std::vector<float> threshold_values = vector_of_length(thresholds, labels.size(), "thresholds");
   return ProgressGate(std::move(label_values), std::move(threshold_values), parse_reward_mode(mode), window);
 }

@@ -533,6 +533,8 @@ def test_progress_gate_and_calibrate_gate_reject_bad_shapes_and_names():
     assert gate.score(np.array([0.1, 0.9, 0.2], np.float32)).progress == 0.5  # the rejected row changed nothing
     with pytest.raises(rarm.Error, match=r"thresholds must be a 1-D array of 3 values, got shape \(2\)"):
         rarm.ProgressGate(labels, thresholds[:2])
+    with pytest.raises(rarm.Error, match=r"progress_labels must be a 1-D array, got shape \(3, 1\)"):
+        rarm.ProgressGate(labels.reshape(3, 1), thresholds)
     with pytest.raises(rarm.Error, match="unknown reward mode 'gated'"):
         rarm.ProgressGate(labels, thresholds, mode="gated")
     with pytest.raises(rarm.Error, match=r"self_scores must be a square \(M, M\) array, got shape \(2, 3\)"):
