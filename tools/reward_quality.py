@@ -624,6 +624,9 @@ def write_page(clean: list[dict], adapted: list[dict], perturbed: list[dict], na
     lines += table([("mean", c, mean_of(c, "binary")) for c in order])
     lines += ["", f"Against the targets (issue 7), `{name}`:"]
     lines += verdict(mean_of(name, "binary"), mean_of("pixels", "binary"))
+    stepped_test = [mean_of(c, "binary", results=stepped["rotated-test"]) for c in (name, "pixels")]
+    lines += ["- against the pixel baseline gated per clip (section \"A per-clip gate for the pixel baseline\"), both "
+              "tracked, test split, every reference in turn: " + verdict(*stepped_test)[-1].removeprefix("- ")]
     lines += ["", f"`{name} + adapt`:"]
     lines += verdict(mean_of(f"{name} + adapt", "binary"), mean_of("pixels", "binary"))
     pixels_binary, pixels_ungated = mean_of("pixels", "binary"), mean_of("pixels", "ungated")
