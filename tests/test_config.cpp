@@ -68,6 +68,9 @@ TEST(ModelConfig, RejectsWrongTypes) {
   j = valid_json();
   j["gate_slack_unit"] = "percent";
   expect_rejected(j, "'gate_slack_unit'");
+  expect_rejected(j, "got \"percent\"");
+  j["gate_slack_unit"] = 3;
+  expect_rejected(j, "'gate_slack_unit' must be a string");
 }
 
 TEST(ModelConfig, RejectsOutOfRangeValues) {

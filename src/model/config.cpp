@@ -128,9 +128,12 @@ ModelConfig ModelConfig::from_json(const std::string& text) {
   c.comparator_proj_dim = get_int(j, "comparator_proj_dim", 1, 8192);
   c.gate_slack = get_double(j, "gate_slack");
   const Json& unit = field(j, "gate_slack_unit");
-  need(unit.is_string() && (unit == "score" || unit == "spread" || unit == "step"), "gate_slack_unit",
-       "must be \"score\", \"spread\" or \"step\"");
-  c.gate_slack_unit = parse_slack_unit(unit.get<std::string>());
+  need(unit.is_string(), "gate_slack_unit", "must be a string");
+  try {
+    c.gate_slack_unit = parse_slack_unit(unit.get<std::string>());  // the one list of unit names
+  } catch (const Error& e) {
+    need(false, "gate_slack_unit", e.message());
+  }
   c.validate();
   return c;
 }
