@@ -465,15 +465,17 @@ def main() -> None:
             run([rarm, "eval", "--benchmark", path, *compared, "--modes", "binary,ungated", "--no-audit",
                  "--rotate-references", "--json", rotated[split], *clean_every, *common])
 
-    tracked = {"test": work / "tracked-test.json"}
-    tracked.update({f"rotated-{split}": work / f"tracked-rotated-{split}.json" for split in rotated})
+    # The three sets of references of the tracked runs: (key, manifest, flags).
+    reference_sets = [("test", manifest, []), ("rotated-test", manifest, ["--rotate-references"]),
+                      ("rotated-validation", validation_manifest, ["--rotate-references"])]
+    tracked = {}
     tracking = ["--model", model, "--baselines", "pixels", "--pixel-slack", pixel_slack, "--modes", "binary,ungated",
                 "--no-audit", "--track-pace", args.track_pace]
-    for key, out in tracked.items():
-        if not (args.skip_done and out.exists()):
-            path = validation_manifest if key.endswith("validation") else manifest
-            rotate = ["--rotate-references"] if key.startswith("rotated") else []
-            run([rarm, "eval", "--benchmark", path, *tracking, *rotate, "--json", out, *clean_every, *common])
+    for key, path, rotate in reference_sets:
+        tracked[key] = work / f"tracked-{key}.json"
+        if not (args.skip_done and tracked[key].exists()):
+            run([rarm, "eval", "--benchmark", path, *tracking, *rotate, "--json", tracked[key], *clean_every,
+                 *common])
 
     maps = {"matched": ["--match-colour"], "aligned": ["--align-view", "--match-colour"]}
     mapped = {}
@@ -490,21 +492,19 @@ def main() -> None:
 
     # The model alone: the pixel baseline sees whole frames with or without --focus.
     focused = {}
-    for key, path in (("test", manifest), ("rotated-test", manifest), ("rotated-validation", validation_manifest)):
+    for key, path, rotate in reference_sets:
         for rule, flags in (("paper", []), ("tracked", ["--track-pace", args.track_pace])):
             focused[(key, rule)] = work / f"focus-{rule}-{key}.json"
             if not (args.skip_done and focused[(key, rule)].exists()):
-                rotate = ["--rotate-references"] if key.startswith("rotated") else []
                 run([rarm, "eval", "--benchmark", path, "--model", model, "--baselines", "none", "--modes",
                      "binary,ungated", "--no-audit", "--focus", *flags, *rotate, "--json", focused[(key, rule)],
                      *clean_every, *common])
 
     # The pixel baseline with a per-clip gate; the model as in step 9, so its rows repeat the tracked runs'.
     stepped = {}
-    for key, path in (("test", manifest), ("rotated-test", manifest), ("rotated-validation", validation_manifest)):
+    for key, path, rotate in reference_sets:
         stepped[key] = work / f"step-gate-{key}.json"
         if not (args.skip_done and stepped[key].exists()):
-            rotate = ["--rotate-references"] if key.startswith("rotated") else []
             run([rarm, "eval", "--benchmark", path, "--model", model, "--baselines", "pixels", "--pixel-slack",
                  args.pixel_step_slack, "--pixel-slack-unit", "step", "--modes", "binary", "--no-audit",
                  "--track-pace", args.track_pace, *rotate, "--json", stepped[key], *clean_every, *common])
