@@ -1,7 +1,6 @@
 # SPDX-License-Identifier: Apache-2.0
 add_executable(rarm_cli
   main.cpp
-  args.cpp
   plots.cpp
   pipeline.cpp
   comparator_spec.cpp
@@ -19,5 +18,5 @@ set_target_properties(rarm_cli PROPERTIES OUTPUT_NAME rarm)
 rarm_set_warnings(rarm_cli)
 # Where `rarm adapt` finds train/adapt.py unless $RARM_TOOLS_DIR says otherwise.
 target_compile_definitions(rarm_cli PRIVATE RARM_SOURCE_TOOLS_DIR="${PROJECT_SOURCE_DIR}/tools")
-target_link_libraries(rarm_cli PRIVATE rarm::rarm rarm_eval rarm_progress_bar nlohmann_json::nlohmann_json ${OpenCV_LIBS})
+target_link_libraries(rarm_cli PRIVATE rarm::rarm rarm_eval rarm_args rarm_progress_bar nlohmann_json::nlohmann_json ${OpenCV_LIBS})
 install(TARGETS rarm_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

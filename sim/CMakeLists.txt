@@ -33,6 +33,8 @@ add_library(rarm_sim STATIC
   src/play.cpp
   src/renderer.cpp
   src/episode.cpp
+  src/state_observation.cpp
+  src/shaped_reward.cpp
   src/benchmark_plan.cpp
   src/tasks/task.cpp
   src/tasks/drawer_open.cpp

@@ -1,0 +1,178 @@
+// SPDX-License-Identifier: Apache-2.0
+#include "reward_sources.h"
+
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+
+namespace rarm::drqv2 {
+namespace {
+
+FrameView view_of(const sim::RgbFrame& frame) {
+  return FrameView{frame.rgb.data(), frame.width, frame.height, 0, PixelFormat::kRGB};
+}
+
+std::vector<FrameView> views_of(const std::vector<const sim::RgbFrame*>& frames) {
+  std::vector<FrameView> views;
+  views.reserve(frames.size());
+  for (const sim::RgbFrame* frame : frames) {
+    if (!frame) throw std::logic_error("a frame-based reward was given no frame");
+    views.push_back(view_of(*frame));
+  }
+  return views;
+}
+
+// Rewards the simulator computes for itself.
+class SimulatorReward final : public RewardSource {
+ public:
+  enum class Kind { kSparse, kShaped, kOracle };
+  explicit SimulatorReward(Kind kind) : kind_(kind) {}
+  bool needs_frames() const override { return false; }
+  void begin_episodes(const std::vector<const sim::RgbFrame*>&) override {}
+  std::vector<float> step(const std::vector<const sim::RgbFrame*>&,
+                          const std::vector<AgentStepResult>& results) override {
+    std::vector<float> rewards;
+    for (const AgentStepResult& result : results) {
+      switch (kind_) {
+        case Kind::kSparse: rewards.push_back(float(result.success_steps)); break;
+        case Kind::kShaped: rewards.push_back(float(result.shaped_reward)); break;
+        case Kind::kOracle: rewards.push_back(float(result.progress)); break;
+      }
+    }
+    return rewards;
+  }
+
+ private:
+  Kind kind_;
+};
+
+// One RewardSession per env, fed one frame per agent step and scored in one batched call.
+class RarmReward final : public RewardSource {
+ public:
+  RarmReward(const RewardContext& context, RewardMode mode) : pool_(context.pool) {
+    SessionOptions options;
+    options.mode = mode;
+    options.track_pace = context.track_pace;
+    options.pool = context.pool;
+    for (int i = 0; i < context.envs; ++i) sessions_.emplace_back(context.reference, options);
+    for (RewardSession& session : sessions_) pointers_.push_back(&session);
+  }
+  bool needs_frames() const override { return true; }
+  void begin_episodes(const std::vector<const sim::RgbFrame*>& frames) override {
+    for (RewardSession& session : sessions_) session.reset();
+    RewardSession::push_batch(pointers_, views_of(frames), *pool_);  // a reset frame completes no clip
+  }
+  std::vector<float> step(const std::vector<const sim::RgbFrame*>& frames,
+                          const std::vector<AgentStepResult>&) override {
+    std::vector<float> rewards;
+    for (const Step& step : RewardSession::push_batch(pointers_, views_of(frames), *pool_))
+      rewards.push_back(step.reward);
+    return rewards;
+  }
+
+ private:
+  ThreadPool* pool_;
+  std::vector<RewardSession> sessions_;
+  std::vector<RewardSession*> pointers_;
+};
+
+// TemporalOT: each episode's frames transported onto the demonstration's once the episode ends; frame t's
+// reward is minus its share of the transport cost. As ROT and TemporalOT do, the rewards are scaled so that
+// the first episode's rewards sum to −10, and that scale is kept for the rest of the run.
+class TemporalOtReward final : public RewardSource {
+ public:
+  explicit TemporalOtReward(const RewardContext& context)
+      : reference_(context.reference), pool_(context.pool), options_(context.temporal_ot),
+        episode_features_(size_t(context.envs)) {
+    if (!reference_ || !pool_ || context.demo_frames.empty())
+      throw std::invalid_argument("the temporalot reward needs the demonstration's frames and a pool");
+    // Both sides go through the same encoder: the model the rarm rewards use.
+    demo_features_ = mean_frame_features(reference_->model(), context.demo_frames, *pool_);
+    demo_frames_ = int(context.demo_frames.size());
+  }
+  bool needs_frames() const override { return true; }
+  void begin_episodes(const std::vector<const sim::RgbFrame*>& frames) override {
+    for (auto& features : episode_features_) features.clear();
+    append(frames);
+  }
+  std::vector<float> step(const std::vector<const sim::RgbFrame*>& frames,
+                          const std::vector<AgentStepResult>& results) override {
+    append(frames);
+    return std::vector<float>(results.size(), 0.0f);  // paid when the episode ends
+  }
+  void finish_episode(int env, std::vector<float>& rewards) override {
+    const std::vector<float>& features = episode_features_[size_t(env)];
+    const int dim = reference_->model().config().encoder_dim;
+    const int frames = int(features.size()) / dim;
+    if (frames != int(rewards.size()) + 1)
+      throw std::logic_error("TemporalOT: " + std::to_string(frames) + " frames for " +
+                             std::to_string(rewards.size()) + " agent steps");
+    const std::vector<float> per_frame =
+        temporal_ot_rewards(features, frames, demo_features_, demo_frames_, dim, options_);
+    double total = 0.0;
+    for (int t = 0; t < int(rewards.size()); ++t) total += per_frame[size_t(t) + 1];
+    if (scale_ == 0.0) scale_ = std::abs(total) > 0.0 ? 10.0 / std::abs(total) : 1.0;
+    for (int t = 0; t < int(rewards.size()); ++t) rewards[size_t(t)] = float(scale_ * per_frame[size_t(t) + 1]);
+  }
+  std::string save_state() const override {
+    std::ostringstream out;
+    out.precision(17);
+    out << scale_;
+    return out.str();
+  }
+  void load_state(const std::string& state) override { scale_ = state.empty() ? 0.0 : std::stod(state); }
+
+ private:
+  void append(const std::vector<const sim::RgbFrame*>& frames) {
+    const std::vector<FrameView> views = views_of(frames);
+    const std::vector<float> features = mean_frame_features(reference_->model(), views, *pool_);
+    const size_t dim = features.size() / views.size();
+    for (size_t i = 0; i < views.size(); ++i)
+      episode_features_[i].insert(episode_features_[i].end(), features.begin() + i * dim,
+                                  features.begin() + (i + 1) * dim);
+  }
+
+  std::shared_ptr<const Reference> reference_;
+  ThreadPool* pool_;
+  TemporalOtOptions options_;
+  std::vector<std::vector<float>> episode_features_;
+  std::vector<float> demo_features_;
+  int demo_frames_ = 0;
+  double scale_ = 0.0;
+};
+
+}  // namespace
+
+std::string reward_names() {
+  return "rarm, rarm-delta, rarm-ungated, rarm-similarity, sparse, shaped, oracle, temporalot";
+}
+
+std::vector<float> mean_frame_features(const Model& model, const std::vector<FrameView>& frames, ThreadPool& pool) {
+  const std::vector<std::vector<float>> pooled = model.encode_frames(frames, pool);
+  std::vector<float> features;
+  for (const std::vector<float>& tokens : pooled) {
+    const int dim = model.config().encoder_dim;
+    const size_t count = tokens.size() / size_t(dim);
+    std::vector<float> mean(size_t(dim), 0.0f);
+    for (size_t token = 0; token < count; ++token)
+      for (int d = 0; d < dim; ++d) mean[size_t(d)] += tokens[token * size_t(dim) + size_t(d)] / float(count);
+    features.insert(features.end(), mean.begin(), mean.end());
+  }
+  return features;
+}
+
+std::unique_ptr<RewardSource> make_reward_source(const RewardContext& context) {
+  const std::string& name = context.name;
+  if (name == "sparse") return std::make_unique<SimulatorReward>(SimulatorReward::Kind::kSparse);
+  if (name == "shaped") return std::make_unique<SimulatorReward>(SimulatorReward::Kind::kShaped);
+  if (name == "oracle") return std::make_unique<SimulatorReward>(SimulatorReward::Kind::kOracle);
+  if (name == "rarm" || name == "rarm-delta" || name == "rarm-ungated" || name == "rarm-similarity") {
+    if (!context.reference || !context.pool) throw std::invalid_argument("the " + name + " reward needs a reference");
+    const std::string mode = name == "rarm" ? "binary" : name.substr(5);
+    return std::make_unique<RarmReward>(context, parse_reward_mode(mode));
+  }
+  if (name == "temporalot") return std::make_unique<TemporalOtReward>(context);
+  throw std::invalid_argument("unknown reward '" + name + "'; one of " + reward_names());
+}
+
+}  // namespace rarm::drqv2
