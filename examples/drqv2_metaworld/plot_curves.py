@@ -6,7 +6,9 @@ seeds, one panel per task and one line per reward; and a markdown table of the f
     /usr/bin/python3 examples/drqv2_metaworld/plot_curves.py runs --out examples/drqv2_metaworld/results
 
 Reads RUNS/<task>/<reward>/<seed>/eval.csv (unfinished runs count up to where they are, and the table says
-how far each got)."""
+how far each got). traces_<task>.png shows, for each reward, the last traced training episode of its first seed
+(traces.csv): the cumulative training reward, scaled to its own maximum, beside the oracle's progress, which
+is where a reward that pays without progress (or misses progress) shows."""
 import argparse
 import csv
 import os
@@ -38,6 +40,8 @@ def collect(runs_dir):
         if not os.path.isdir(task_dir):
             continue
         for reward in sorted(os.listdir(task_dir)):
+            if not os.path.isdir(os.path.join(task_dir, reward)):
+                continue
             for seed in sorted(os.listdir(os.path.join(task_dir, reward))):
                 run = os.path.join(task_dir, reward, seed)
                 path = os.path.join(run, "eval.csv")
@@ -106,6 +110,51 @@ def table(found):
     return "\n".join(lines) + "\n"
 
 
+def read_traces(path):
+    """{episode: (steps, rewards, progress, success)}"""
+    episodes = {}
+    with open(path) as f:
+        for r in csv.DictReader(f):
+            e = episodes.setdefault(int(r["episode"]), ([], [], [], []))
+            e[0].append(int(r["step"]))
+            e[1].append(float(r["reward"]))
+            e[2].append(float(r["progress"]))
+            e[3].append(int(r["success"]))
+    return episodes
+
+
+def plot_traces(runs_dir, found, out_dir):
+    paths = []
+    for task in sorted(found):
+        traced = {r: read_traces(os.path.join(runs_dir, task, r, sorted(found[task][r])[0], "traces.csv"))
+                  for r in ordered(found[task])
+                  if os.path.isfile(os.path.join(runs_dir, task, r, sorted(found[task][r])[0], "traces.csv"))}
+        rewards = [r for r in traced if traced[r]]
+        if not rewards:
+            continue
+        fig, axes = plt.subplots(1, len(rewards), figsize=(3.4 * len(rewards), 3.0), squeeze=False, sharey=True)
+        for ax, reward in zip(axes[0], rewards):
+            episodes = traced[reward]
+            episode = max(episodes)
+            steps, values, progress, success = (np.array(v) for v in episodes[episode])
+            cumulative = np.cumsum(values)
+            scale = np.abs(cumulative).max() or 1.0
+            ax.plot(steps, progress, color="black", label="oracle progress")
+            ax.plot(steps, cumulative / scale, color="tab:blue", label="cumulative reward / max |.|")
+            ax.set_title(f"{reward}, episode {episode}" + (" (solved)" if success.any() else ""), fontsize=9)
+            ax.set_xlabel("agent step")
+            ax.grid(alpha=0.3)
+        axes[0][0].legend(fontsize=7, loc="upper left")
+        fig.suptitle(f"{task}: a late training episode of seed {sorted(found[task][rewards[0]])[0]} per reward",
+                     fontsize=10)
+        fig.tight_layout()
+        path = os.path.join(out_dir, f"traces_{task}.png")
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+        paths.append(path)
+    return paths
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("runs", help="the runs folder (RUNS/<task>/<reward>/<seed>/eval.csv)")
@@ -117,6 +166,8 @@ def main():
     os.makedirs(args.out, exist_ok=True)
     for metric in ("success", "progress"):
         print(plot(found, args.out, metric))
+    for path in plot_traces(args.runs, found, args.out):
+        print(path)
     path = os.path.join(args.out, "final_success.md")
     with open(path, "w") as f:
         f.write(table(found))
