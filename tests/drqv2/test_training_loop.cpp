@@ -41,44 +41,76 @@ TrainConfig small_config(const std::filesystem::path& assets, const std::string&
   return config;
 }
 
+// Two envs in lock-step, scored with one push_batch call per agent step: each env's replayed episode holds
+// exactly what a session of its own gives the same frames.
 TEST(TrainingLoop, ReplayHoldsTheSessionsRewards) {
   RARM_SIM_ASSETS_OR_SKIP(assets);
   TrainConfig config = small_config(assets, "rarm", "rarm_rewards");
-  config.env_steps = 200;  // two episodes of 50 agent steps
+  config.envs = 2;
+  config.env_steps = 200;        // one episode of 50 agent steps in each env
   config.seed_frames = 1000000;  // no updates: the actions are the seeded uniform ones
   Trainer trainer(config);
   trainer.run();
   ASSERT_EQ(trainer.episode_rewards().size(), 2u);
 
-  // Replay the first episode's actions in a fresh env and score its frames with a session of our own.
   auto model = Model::load(Model::default_path());
   const auto demo = render_demonstration(assets, config.env.task, config.env.episode_env_steps,
                                          config.env.action_repeat, config.env.render, kDemonstrationSeed);
   std::vector<FrameView> demo_views;
   for (const auto& frame : demo) demo_views.push_back({frame.rgb.data(), frame.width, frame.height, 0, PixelFormat::kRGB});
+  const auto reference = Reference::from_frames(model, demo_views);
   SessionOptions options;
   options.track_pace = config.track_pace;
-  RewardSession session(Reference::from_frames(model, demo_views), options);
-
   EnvConfig env_config = config.env;
   env_config.render_frames = true;
-  MetaWorldEnv env(assets, env_config);
-  env.reset(100000000ULL + config.seed * 1000000ULL);  // the loop's first training seed
-  auto push = [&session](const sim::RgbFrame& f) {
-    return session.push({f.rgb.data(), f.width, f.height, 0, PixelFormat::kRGB}).reward;
-  };
-  push(env.frame());
-  const std::vector<float> actions = trainer.replay_actions(0);
-  std::vector<float> expected;
-  for (size_t t = 0; t * kActionDim < actions.size(); ++t) {
-    env.step({actions[t * 4], actions[t * 4 + 1], actions[t * 4 + 2], actions[t * 4 + 3]});
-    expected.push_back(push(env.frame()));
-  }
-  EXPECT_EQ(trainer.replay_rewards(0), expected);
-  EXPECT_EQ(trainer.replay_rewards(0), trainer.episode_rewards()[0]);
+
   double paid = 0.0;
-  for (float r : expected) paid += r;
-  EXPECT_GE(paid, 0.0);
+  for (size_t env_index = 0; env_index < 2; ++env_index) {
+    // Replay the episode's stored actions in a fresh env on the loop's seed for it, scoring its frames alone.
+    RewardSession session(reference, options);
+    MetaWorldEnv env(assets, env_config);
+    env.reset(100000000ULL + config.seed * 1000000ULL + env_index);
+    auto push = [&session](const sim::RgbFrame& f) {
+      return session.push({f.rgb.data(), f.width, f.height, 0, PixelFormat::kRGB}).reward;
+    };
+    push(env.frame());
+    const std::vector<float> actions = trainer.replay_actions(env_index);
+    std::vector<float> expected;
+    for (size_t t = 0; t * kActionDim < actions.size(); ++t) {
+      env.step({actions[t * 4], actions[t * 4 + 1], actions[t * 4 + 2], actions[t * 4 + 3]});
+      expected.push_back(push(env.frame()));
+    }
+    ASSERT_EQ(expected.size(), 50u);
+    EXPECT_EQ(trainer.replay_rewards(env_index), expected) << "env " << env_index;
+    EXPECT_EQ(trainer.episode_rewards()[env_index], expected) << "env " << env_index;
+    for (float r : expected) paid += r;
+  }
+  EXPECT_GT(paid, 0.0);  // the comparison is not between two empty reward streams
+}
+
+// A run stopped at its checkpoint and started again with a larger budget continues where it was.
+TEST(TrainingLoop, ResumesFromItsCheckpoint) {
+  RARM_SIM_ASSETS_OR_SKIP(assets);
+  TrainConfig config = small_config(assets, "sparse", "resume");
+  config.env_steps = 1000;
+  {
+    Trainer first(config);
+    first.run();
+    ASSERT_EQ(first.episodes().size(), 10u);
+  }
+  config.env_steps = 2000;
+  Trainer resumed(config);
+  resumed.run();
+  ASSERT_EQ(resumed.episodes().size(), 20u);
+  for (size_t i = 0; i < resumed.episodes().size(); ++i) {
+    EXPECT_EQ(resumed.episodes()[i].episode, int64_t(i));
+    EXPECT_EQ(resumed.episodes()[i].env_steps, int64_t(100 * (i + 1)));
+  }
+  ASSERT_EQ(resumed.evaluations().size(), 3u);  // at 0, 1000 and 2000 env steps, none repeated
+  EXPECT_EQ(resumed.evaluations()[1].env_steps, 1000);
+  EXPECT_EQ(resumed.evaluations()[2].env_steps, 2000);
+  // The replay came back whole: the resumed run's updates sampled the first run's episodes too.
+  EXPECT_EQ(resumed.replay_rewards(0).size(), 50u);
 }
 
 TEST(TrainingLoop, ShortStateRunIsFiniteAndDeterministic) {
