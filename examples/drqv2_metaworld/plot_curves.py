@@ -12,6 +12,7 @@ is where a reward that pays without progress (or misses progress) shows."""
 import argparse
 import csv
 import os
+import re
 import sys
 
 import matplotlib
@@ -155,6 +156,32 @@ def plot_traces(runs_dir, found, out_dir):
     return paths
 
 
+PROGRESS_LINE = re.compile(r"env steps (\d+)/\d+ .*\| ([\d.]+) agent steps/s \| ms/step sim ([\d.]+) render ([\d.]+) "
+                           r"reward ([\d.]+) act ([\d.]+) update ([\d.]+)")
+
+
+def throughput(runs_dir, found):
+    """Medians over a run's progress lines after its seed frames (updates running), then over its seeds."""
+    lines = ["| task | reward | agent steps/s | ms per agent step: sim | render | reward | act | update |",
+             "|---|---|---|---|---|---|---|---|"]
+    for task in sorted(found):
+        for reward in ordered(found[task]):
+            per_seed = []
+            for seed in found[task][reward]:
+                log = os.path.join(runs_dir, task, reward, seed, "run.log")
+                if not os.path.isfile(log):
+                    continue
+                with open(log) as f:
+                    rows = [[float(v) for v in m.groups()] for m in map(PROGRESS_LINE.search, f) if m]
+                rows = [r[1:] for r in rows if r[0] > 4000 and r[6] > 0]
+                if rows:
+                    per_seed.append(np.median(np.array(rows), axis=0))
+            if per_seed:
+                m = np.median(np.array(per_seed), axis=0)
+                lines.append(f"| {task} | {reward} | {m[0]:.0f} | " + " | ".join(f"{v:.2f}" for v in m[1:]) + " |")
+    return "\n".join(lines) + "\n"
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("runs", help="the runs folder (RUNS/<task>/<reward>/<seed>/eval.csv)")
@@ -171,6 +198,10 @@ def main():
     path = os.path.join(args.out, "final_success.md")
     with open(path, "w") as f:
         f.write(table(found))
+    print(path)
+    path = os.path.join(args.out, "throughput.md")
+    with open(path, "w") as f:
+        f.write(throughput(args.runs, found))
     print(path)
 
 
