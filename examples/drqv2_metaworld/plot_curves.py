@@ -142,7 +142,8 @@ def plot_traces(runs_dir, found, out_dir):
             scale = np.abs(cumulative).max() or 1.0
             ax.plot(steps, progress, color="black", label="oracle progress")
             ax.plot(steps, cumulative / scale, color="tab:blue", label="cumulative reward / max |.|")
-            ax.set_title(f"{reward}, episode {episode}" + (" (solved)" if success.any() else ""), fontsize=9)
+            ax.set_title(f"{reward}, episode {episode}: return {cumulative[-1]:.3g}" +
+                         (" (solved)" if success.any() else ""), fontsize=9)
             ax.set_xlabel("agent step")
             ax.grid(alpha=0.3)
         axes[0][0].legend(fontsize=7, loc="upper left")
