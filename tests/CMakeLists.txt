@@ -9,6 +9,7 @@ target_link_libraries(rarm_testutil PUBLIC rarm GTest::gtest Eigen3::Eigen nlohm
 target_compile_definitions(rarm_testutil PUBLIC
   RARM_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
   RARM_SHIPPED_MODEL="${PROJECT_SOURCE_DIR}/models/rarm-tiny.safetensors"
+  RARM_SAMPLES_DIR="${PROJECT_SOURCE_DIR}/data/samples"
   RARM_TEST_TMP_DIR="${CMAKE_CURRENT_BINARY_DIR}/tmp")
 file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/tmp)
 

@@ -1,5 +1,8 @@
 // SPDX-License-Identifier: Apache-2.0
 // ModelConfig: parsing, range checks and the round trip through JSON.
+#include <limits>
+#include <tuple>
+
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
@@ -121,6 +124,44 @@ TEST(ModelConfig, RejectsInconsistentSizes) {
   j = valid_json();
   j["gate_slack"] = -0.1;
   expect_rejected(j, "'gate_slack' must be >= 0");
+}
+
+// Numbers are checked in the type the runtime computes with: a double beyond float32's range would load as
+// inf (an image_std of 1e39 makes every normalised pixel 0: a blind model), a tiny one as 0.
+TEST(ModelConfig, RejectsNumbersBeyondFloat32) {
+  const std::tuple<const char*, nlohmann::json, const char*> cases[] = {
+      {"image_std", {0.2, 1e39, 0.2}, "'image_std' must hold numbers finite as 32-bit floats"},
+      {"image_mean", {0.5, 0.5, 1e39}, "'image_mean' must hold numbers finite as 32-bit floats"},
+      {"image_mean", {-1e38, 0.5, 0.5}, "'image_mean' and 'image_std' send red level"},
+      {"image_std", {0.2, 1e-44, 0.2}, "'image_mean' and 'image_std' send green level"},
+      {"image_std", {0.2, 0.2, 1e-50}, "'image_std' must be positive"},
+      {"layer_norm_eps", 1e-50, "'layer_norm_eps' must be in (0, 0.1]"},
+      {"gate_slack", 1e39, "'gate_slack' must be finite as a 32-bit float"},
+      {"encoder_rope_base", 1e39, "'encoder_rope_base' must be finite as a 32-bit float"},
+      {"temporal_rope_base", 1e300, "'temporal_rope_base' must be finite as a 32-bit float"},
+  };
+  for (const auto& [key, value, phrase] : cases) {
+    SCOPED_TRACE(key);
+    auto j = valid_json();
+    j[key] = value;
+    expect_rejected(j, phrase);
+  }
+  auto j = valid_json();
+  j["lora_rank"] = 4;
+  j["lora_alpha"] = -1e39;
+  expect_rejected(j, "'lora_alpha' must be finite as a 32-bit float");
+
+  // The largest float still loads where a field has no tighter range.
+  j = valid_json();
+  j["gate_slack"] = 3.4e38;
+  EXPECT_EQ(ModelConfig::from_json(j.dump()).gate_slack, 3.4e38);
+  // validate() checks a config built in code the same way.
+  ModelConfig c;
+  c.image_std[1] = std::numeric_limits<float>::infinity();
+  EXPECT_THROW(c.validate(), Error);
+  c = ModelConfig{};
+  c.image_mean[0] = std::numeric_limits<float>::quiet_NaN();
+  EXPECT_THROW(c.validate(), Error);
 }
 
 }  // namespace

@@ -97,15 +97,19 @@ std::vector<std::vector<uint8_t>> moved_right(std::vector<std::vector<uint8_t>> 
 // rollout's frames are moved, so that every frame is aligned.
 enum class FrameMaps { kNone, kColour, kView };
 
+// With `blank_frames`, every third frame of the rollout after the warm-up is one grey level (is_blank_frame).
 Allocations count_while_stepping(Precision precision, int threads, int score_every,
-                                 FrameMaps maps = FrameMaps::kNone) {
+                                 FrameMaps maps = FrameMaps::kNone, bool blank_frames = false) {
   t_is_test_thread = true;
   LoadOptions load;
   load.precision = precision;
   const auto model = Model::load(kTinyModel, load);
   const int size = model->config().image_size;
   const auto frames = noise_frames(40, size);
-  const auto rollout = maps == FrameMaps::kView ? moved_right(frames, size, 3) : frames;
+  auto rollout = maps == FrameMaps::kView ? moved_right(frames, size, 3) : frames;
+  if (blank_frames) {
+    for (size_t t = 21; t < rollout.size(); t += 3) std::fill(rollout[t].begin(), rollout[t].end(), 128);
+  }
   std::vector<FrameView> views, reference_views;
   for (const auto& f : rollout) views.push_back({f.data(), size, size, 0, PixelFormat::kRGB});
   for (size_t t = 0; t < 16; ++t) {
@@ -152,6 +156,11 @@ TEST(NoAllocation, PushAllocatesNothingAfterWarmUp) {
   EXPECT_EQ(allocations_while_stepping(Precision::kF32, 1, 1), 0);
   EXPECT_EQ(allocations_while_stepping(Precision::kF32, 2, 1), 0);
   EXPECT_EQ(allocations_while_stepping(Precision::kF32, 2, 3), 0);
+}
+
+TEST(NoAllocation, BlankFramesAllocateNothingAfterWarmUp) {
+  EXPECT_EQ(count_while_stepping(Precision::kF32, 1, 1, FrameMaps::kNone, /*blank_frames=*/true).while_stepping, 0);
+  EXPECT_EQ(count_while_stepping(Precision::kF32, 2, 3, FrameMaps::kNone, /*blank_frames=*/true).while_stepping, 0);
 }
 
 TEST(NoAllocation, ColourMatchedPushAllocatesNothingAfterWarmUp) {

@@ -39,6 +39,29 @@ TEST(ProgressGate, ConfidentForwardProgressIsRewardedOnce) {
   EXPECT_FLOAT_EQ(s.progress, 1.0f / 3);
 }
 
+// A clip holding a blank frame shows nothing to match: never confident, and paid nothing in any mode, however
+// well it scores; the next clip is judged as usual.
+TEST(ProgressGate, BlankClipsAreNeverConfidentAndEarnNothingInAnyMode) {
+  for (RewardMode mode : {RewardMode::kBinary, RewardMode::kDelta, RewardMode::kUngated, RewardMode::kSimilarity}) {
+    SCOPED_TRACE(reward_mode_name(mode));
+    ProgressGate gate = make_gate(mode);
+    const std::vector<float> row = {0.1f, 0.2f, 0.3f, 0.9f};
+    Step blank;
+    gate.score(row.data(), blank, /*blank=*/true);
+    EXPECT_TRUE(blank.scored);
+    EXPECT_TRUE(blank.blank);
+    EXPECT_FALSE(blank.confident);
+    EXPECT_EQ(blank.matched_clip, 3);
+    EXPECT_FLOAT_EQ(blank.match_score, 0.9f);
+    EXPECT_EQ(blank.reward, 0.0f);
+    EXPECT_EQ(blank.progress, 0.0f);
+    const Step seen = score(gate, row);
+    EXPECT_FALSE(seen.blank);
+    EXPECT_TRUE(seen.confident);
+    EXPECT_GT(seen.reward, 0.0f);
+  }
+}
+
 TEST(ProgressGate, ProgressNeverDecreases) {
   ProgressGate gate = make_gate(RewardMode::kBinary);
   score(gate, {0.0f, 0.0f, 0.9f, 0.0f});

@@ -317,6 +317,84 @@ TEST(SafetensorsValid, FromBytesCopiesAndUsesLabel) {
   }
 }
 
+// ---- size limits ----
+
+// A file of `header` and no data.
+std::vector<uint8_t> file_of_header(const std::string& header) {
+  std::vector<uint8_t> bytes(8 + header.size());
+  for (size_t i = 0; i < 8; ++i) bytes[i] = static_cast<uint8_t>(uint64_t{header.size()} >> (8 * i));
+  std::memcpy(bytes.data() + 8, header.data(), header.size());
+  return bytes;
+}
+
+// A file of `count` empty F32 tensors t0, t1, ... (all at offset 0, as empty tensors may be) and no data,
+// the last one renamed `last_name` where that is given.
+std::vector<uint8_t> empty_tensors_file(size_t count, const std::string& last_name = "") {
+  std::string header = "{";
+  for (size_t i = 0; i < count; ++i) {
+    const std::string name = i + 1 == count && !last_name.empty() ? last_name : "t" + std::to_string(i);
+    header += (i ? ",\"" : "\"") + name + "\":{\"dtype\":\"F32\",\"shape\":[0],\"data_offsets\":[0,0]}";
+  }
+  return file_of_header(header + "}");
+}
+
+// Duplicate keys at every level are refused, each named where it is (the malformed files cover the first two).
+TEST(SafetensorsLimits, DuplicateKeysAreRefusedAtEveryLevel) {
+  const std::pair<std::string, std::string> cases[] = {
+      {R"({"a":{"dtype":"F32","shape":[0],"data_offsets":[0,0]},"a":{}})", "duplicate tensor name 'a'"},
+      {R"({"a":{"dtype":"F32","shape":[0],"shape":[0],"data_offsets":[0,0]}})", "tensor 'a': duplicate key 'shape'"},
+      {R"({"__metadata__":{"k":"x","k":"y"}})", "__metadata__: duplicate key 'k'"},
+      {R"({"__metadata__":{},"__metadata__":{}})", "duplicate key '__metadata__' in the header"},
+      {R"({"a":{"dtype":"F32","shape":[{"x":1,"x":2}],"data_offsets":[0,0]}})", "duplicate key 'x' in the header"},
+  };
+  for (const auto& [header, phrase] : cases) {
+    const std::vector<uint8_t> bytes = file_of_header(header);
+    try {
+      SafetensorsFile::from_bytes(bytes.data(), bytes.size(), "dup.safetensors");
+      ADD_FAILURE() << "accepted " << header;
+    } catch (const Error& error) {
+      EXPECT_EQ(error.code(), ErrorCode::kFormat);
+      EXPECT_NE(std::string(error.what()).find("dup.safetensors: " + phrase), std::string::npos) << error.what();
+    }
+  }
+}
+
+TEST(SafetensorsLimits, TooManyTensorsAreRefusedNamingTheCount) {
+  const size_t count = kMaxTensors + 1;
+  const std::vector<uint8_t> bytes = empty_tensors_file(count);
+  try {
+    SafetensorsFile::from_bytes(bytes.data(), bytes.size(), "many.safetensors");
+    ADD_FAILURE() << count << " tensors were accepted";
+  } catch (const Error& error) {
+    EXPECT_EQ(error.code(), ErrorCode::kFormat);
+    const std::string expected = "many.safetensors: header lists " + std::to_string(count) +
+                                 " tensors, more than the limit of " + std::to_string(kMaxTensors);
+    EXPECT_NE(std::string(error.what()).find(expected), std::string::npos) << error.what();
+  }
+}
+
+// Tens of thousands of entries parse in one pass (the duplicate-key check once made this quadratic: 50 000
+// entries took about 20 s), and every one of them is found and checked.
+TEST(SafetensorsLimits, TensOfThousandsOfTensorsLoadAndDuplicatesAmongThemAreFound) {
+  const size_t count = 50'000;
+  ASSERT_LE(count, kMaxTensors);
+  const std::vector<uint8_t> bytes = empty_tensors_file(count);
+  const SafetensorsFile file = SafetensorsFile::from_bytes(bytes.data(), bytes.size(), "wide.safetensors");
+  EXPECT_EQ(file.tensors().size(), count);
+  ASSERT_NE(file.find("t49999"), nullptr);
+  EXPECT_EQ(file.get("t31337").shape, std::vector<int64_t>{0});
+
+  const std::vector<uint8_t> repeated = empty_tensors_file(count, "t0");
+  try {
+    SafetensorsFile::from_bytes(repeated.data(), repeated.size(), "wide.safetensors");
+    ADD_FAILURE() << "a repeated tensor name was accepted";
+  } catch (const Error& error) {
+    EXPECT_EQ(error.code(), ErrorCode::kFormat);
+    EXPECT_NE(std::string(error.what()).find("wide.safetensors: duplicate tensor name 't0'"), std::string::npos)
+        << error.what();
+  }
+}
+
 // ---- conversions ----
 
 // Independent reference: the f16 value computed in double arithmetic.

@@ -1,7 +1,11 @@
 // SPDX-License-Identifier: Apache-2.0
 // Reference and RewardSession on the tiny model: streaming equals batch and encoded frames, frames encoded
-// only when used, thread counts and shared use, bad frames, reset.
+// only when used, thread counts and shared use, bad frames and tokens, blank frames, reset; and on the shipped
+// model with the sample demonstration, rollouts that must earn nothing.
+#include <algorithm>
 #include <cmath>
+#include <limits>
+#include <memory>
 #include <thread>
 
 #include <gtest/gtest.h>
@@ -10,6 +14,7 @@
 #include "rarm/progress_gate.h"
 #include "rarm/reference.h"
 #include "rarm/session.h"
+#include "rarm/video.h"
 
 namespace rarm {
 namespace {
@@ -276,6 +281,39 @@ TEST_F(SessionTest, RejectedEncodingLeavesTheSessionUsable) {
   expect_same_steps(steps, push_each(clean));
 }
 
+// Non-finite tokens are refused when pushed, naming the frame and the value, and leave the session as it was:
+// kept, they would poison every clip they belong to (each then throwing) until reset().
+TEST_F(SessionTest, NonFiniteTokensAreRefusedAndLeaveTheSessionUsable) {
+  SessionOptions options;
+  options.keep_scores = true;
+  RewardSession clean(reference_, options), disturbed(reference_, options);
+  ThreadPool pool(1);
+  const std::vector<std::vector<float>> encoded = model_->encode_frames(views(rollout_frames_), pool);
+  const int dim = model_->config().encoder_dim;
+  std::vector<Step> steps;
+  for (size_t t = 0; t < encoded.size(); ++t) {
+    for (const float bad : {std::numeric_limits<float>::quiet_NaN(), std::numeric_limits<float>::infinity()}) {
+      if (t != 3 && t != 8) continue;  // frame 3 is unscored, frame 8 scored (clips span 5 frames)
+      std::vector<float> poisoned = encoded[t];
+      const size_t index = 2 * static_cast<size_t>(dim) + 7;  // token 2, channel 7
+      poisoned[index] = bad;
+      try {
+        disturbed.push_encoded(poisoned);
+        ADD_FAILURE() << "tokens holding " << bad << " were accepted at frame " << t;
+      } catch (const Error& e) {
+        EXPECT_EQ(e.code(), ErrorCode::kArgument);
+        const std::string expected = "frame " + std::to_string(t) + ": pooled frame holds " +
+                                     (std::isnan(bad) ? "nan" : "inf") + " at value " + std::to_string(index) +
+                                     " (token 2, channel 7)";
+        EXPECT_NE(std::string(e.what()).find(expected), std::string::npos) << e.what();
+      }
+      EXPECT_EQ(disturbed.frames_seen(), static_cast<int64_t>(t));
+    }
+    steps.push_back(disturbed.push_encoded(encoded[t]));
+  }
+  expect_same_steps(steps, push_each(clean));
+}
+
 TEST_F(SessionTest, RejectedFrameLeavesTheSessionUsable) {
   SessionOptions options;
   options.keep_scores = true;
@@ -447,6 +485,170 @@ TEST(SessionTracking, SessionReplaysItsRowsThroughATrackingGate) {
   EXPECT_GT(lagging, 0);
   session.reset();
   expect_same_steps(push_rollout(), steps);
+}
+
+// ---- Blank frames (is_blank_frame) ----
+
+TEST(BlankFrame, EveryChannelMustVaryByLessThanOneLevel) {
+  const int w = 40, h = 30;
+  std::vector<uint8_t> rgb(w * h * 3, 240);
+  const FrameView frame{rgb.data(), w, h, 0, PixelFormat::kRGB};
+  EXPECT_TRUE(is_blank_frame(frame));
+  for (size_t i = 0; i < rgb.size(); i += 6) rgb[i] = 241;  // red dithered: deviation 0.5
+  EXPECT_TRUE(is_blank_frame(frame));
+  for (size_t i = 1; i < rgb.size(); i += 6) rgb[i] = 242;  // green alternating 240, 242: deviation 1
+  EXPECT_FALSE(is_blank_frame(frame));
+  std::fill(rgb.begin(), rgb.end(), 255);
+  rgb[3 * (w * h / 2)] = 0;  // one dark pixel of 1 200: deviation 7.4 levels
+  EXPECT_FALSE(is_blank_frame(frame));
+  // Only the pixels count, not the padding between rows.
+  std::vector<uint8_t> padded(h * (w * 3 + 5), 0);
+  for (int y = 0; y < h; ++y) std::fill_n(padded.begin() + y * (w * 3 + 5), w * 3, 200);
+  EXPECT_TRUE(is_blank_frame({padded.data(), w, h, static_cast<size_t>(w * 3 + 5), PixelFormat::kBGR}));
+  EXPECT_THROW(is_blank_frame(FrameView{}), Error);
+}
+
+TEST_F(SessionTest, ReferenceWithoutContrastIsRefused) {
+  std::vector<std::vector<uint8_t>> fade;  // each frame one level, a different one: no contrast anywhere
+  for (int t = 0; t < 16; ++t) fade.emplace_back(48 * 40 * 3, static_cast<uint8_t>(10 * t));
+  try {
+    Reference::from_frames(model_, views(fade));
+    FAIL() << "a reference without contrast was accepted";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ErrorCode::kArgument);
+    EXPECT_NE(std::string(e.what()).find("the reference has no contrast: each of its 16 frames is blank"),
+              std::string::npos) << e.what();
+  }
+  fade[7] = reference_frames_[7];  // one frame with contrast is enough
+  EXPECT_NO_THROW(Reference::from_frames(model_, views(fade)));
+}
+
+// A blank frame spoils the clips that hold it, and only those.
+TEST_F(SessionTest, BlankFrameSpoilsOnlyTheClipsHoldingIt) {
+  SessionOptions options;
+  options.keep_scores = true;
+  options.mode = RewardMode::kUngated;  // every clip is confident unless blank
+  RewardSession clean(reference_, options), spoiled(reference_, options);
+  auto frames = rollout_frames_;
+  frames[11].assign(frames[11].size(), 255);
+  const std::vector<Step> expected = push_each(clean);
+  const std::vector<Step> steps = spoiled.push_all(views(frames));
+  for (size_t t = 0; t < steps.size(); ++t) {
+    SCOPED_TRACE("frame " + std::to_string(t));
+    // Clips of 3 frames at stride 2: the clip ending at t holds t − 4, t − 2 and t.
+    const bool holds_it = t == 11 || t == 13 || t == 15;
+    EXPECT_EQ(steps[t].scored, expected[t].scored);
+    EXPECT_EQ(steps[t].blank, holds_it && steps[t].scored);
+    if (!steps[t].scored) continue;
+    EXPECT_EQ(steps[t].confident, !holds_it);
+    if (holds_it) {
+      EXPECT_EQ(steps[t].reward, 0.0f);
+    } else {
+      EXPECT_EQ(steps[t].scores, expected[t].scores);
+    }
+  }
+}
+
+// ---- The shipped model on the sample videos: rollouts that must earn nothing ----
+
+constexpr RewardMode kEveryMode[] = {RewardMode::kBinary, RewardMode::kDelta, RewardMode::kUngated,
+                                     RewardMode::kSimilarity};
+
+class SampleRollouts : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    model_ = Model::load(RARM_SHIPPED_MODEL);
+    reference_frames_ = read_frames(std::string(RARM_SAMPLES_DIR) + "/reference.mp4");
+    reference_ = Reference::from_frames(model_, views_of(reference_frames_));
+  }
+  static void TearDownTestSuite() {
+    reference_.reset();
+    model_.reset();
+    reference_frames_.clear();
+  }
+  static int width() { return reference_frames_.front().width; }
+  static int height() { return reference_frames_.front().height; }
+
+  static inline std::shared_ptr<const Model> model_;
+  static inline std::vector<Image> reference_frames_;
+  static inline std::shared_ptr<const Reference> reference_;
+};
+
+void expect_nothing_earned(const std::vector<Step>& steps, float final_progress, bool blank) {
+  int scored = 0;
+  for (const Step& step : steps) {
+    SCOPED_TRACE("frame " + std::to_string(step.frame_index));
+    EXPECT_EQ(step.reward, 0.0f);
+    EXPECT_EQ(step.progress, 0.0f);
+    if (!step.scored) continue;
+    ++scored;
+    EXPECT_EQ(step.blank, blank);
+    if (blank) {
+      EXPECT_FALSE(step.confident);
+    }
+  }
+  EXPECT_GT(scored, 0);
+  EXPECT_EQ(final_progress, 0.0f);
+}
+
+// Constant frames (a white, bright or black screen, or one dithered by a level) against the sample
+// demonstration: never confident and paid nothing, in every mode and by every way of pushing. Before blank
+// frames were refused, a white screen reached progress 1 with every step confident.
+TEST_F(SampleRollouts, BlankRolloutsEarnNothingInAnyMode) {
+  const size_t size = static_cast<size_t>(width()) * height() * 3;
+  std::vector<uint8_t> dithered(size, 240);
+  for (size_t i = 0; i < size; i += 6) dithered[i] = dithered[i + 1] = dithered[i + 2] = 241;
+  const std::vector<std::vector<uint8_t>> screens = {std::vector<uint8_t>(size, 255), std::vector<uint8_t>(size, 240),
+                                                     std::vector<uint8_t>(size, 0), dithered};
+  ThreadPool pool(1);
+  for (size_t k = 0; k < screens.size(); ++k) {
+    SCOPED_TRACE("screen " + std::to_string(k));
+    const FrameView view{screens[k].data(), width(), height(), 0, PixelFormat::kRGB};
+    ASSERT_TRUE(is_blank_frame(view));
+    const std::vector<FrameView> rollout(14, view);  // clips span 9 frames: 6 scored steps
+    std::vector<std::unique_ptr<RewardSession>> batched;
+    std::vector<RewardSession*> batch;
+    for (const RewardMode mode : kEveryMode) {
+      SessionOptions options;
+      options.mode = mode;
+      batched.push_back(std::make_unique<RewardSession>(reference_, options));
+      batch.push_back(batched.back().get());
+    }
+    std::vector<std::vector<Step>> by_batch(batch.size());
+    for (const FrameView& frame : rollout) {
+      const std::vector<Step> steps = RewardSession::push_batch(batch, std::vector<FrameView>(batch.size(), frame), pool);
+      for (size_t i = 0; i < steps.size(); ++i) by_batch[i].push_back(steps[i]);
+    }
+    for (size_t i = 0; i < batch.size(); ++i) {
+      SCOPED_TRACE(reward_mode_name(kEveryMode[i]));
+      SessionOptions options;
+      options.mode = kEveryMode[i];
+      RewardSession one_by_one(reference_, options), all_at_once(reference_, options);
+      std::vector<Step> pushed;
+      for (const FrameView& frame : rollout) pushed.push_back(one_by_one.push(frame));
+      expect_nothing_earned(pushed, one_by_one.progress(), /*blank=*/true);
+      expect_nothing_earned(all_at_once.push_all(rollout), all_at_once.progress(), /*blank=*/true);
+      expect_nothing_earned(by_batch[i], batch[i]->progress(), /*blank=*/true);
+    }
+  }
+}
+
+// The demonstration's first frame held still is not blank: the gate (binary and delta modes) refuses to pay
+// it. Ungated and similarity modes have no gate and do pay it (0.73 progress, 19 similarity with this model).
+TEST_F(SampleRollouts, FrozenFirstFrameEarnsNothingThroughTheGate) {
+  const FrameView first = reference_frames_.front().view();
+  ASSERT_FALSE(is_blank_frame(first));
+  const std::vector<FrameView> rollout(24, first);
+  for (const RewardMode mode : {RewardMode::kBinary, RewardMode::kDelta}) {
+    for (const double pace : {0.0, 2.0}) {
+      SCOPED_TRACE(std::string(reward_mode_name(mode)) + " track_pace " + std::to_string(pace));
+      SessionOptions options;
+      options.mode = mode;
+      options.track_pace = pace;
+      RewardSession session(reference_, options);
+      expect_nothing_earned(session.push_all(rollout), session.progress(), /*blank=*/false);
+    }
+  }
 }
 
 TEST_F(SessionTest, BadOptionsAreRejected) {

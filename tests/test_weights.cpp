@@ -1,6 +1,10 @@
 // SPDX-License-Identifier: Apache-2.0
 // Model::load: the tensor table checked both ways, dtypes, the config in the metadata, LoRA merging.
+#include <cmath>
+#include <cstring>
 #include <functional>
+#include <limits>
+#include <utility>
 
 #include <gtest/gtest.h>
 
@@ -22,8 +26,9 @@ struct Checkpoint {
   std::map<std::string, std::string> metadata;
   std::vector<io::TensorToWrite> tensors;
 
-  static Checkpoint tiny() {
-    const io::SafetensorsFile file = io::SafetensorsFile::open(kTinyModel);
+  static Checkpoint tiny() { return of(kTinyModel); }
+  static Checkpoint of(const std::string& path) {
+    const io::SafetensorsFile file = io::SafetensorsFile::open(path);
     Checkpoint c{file.metadata(), {}};
     for (const io::TensorInfo& t : file.tensors()) {
       c.tensors.push_back({t.name, t.dtype, t.shape, std::vector<uint8_t>(t.data, t.data + t.nbytes)});
@@ -49,9 +54,10 @@ struct Checkpoint {
 };
 
 // Expects Model::load(path) to throw `code` with every phrase in the message.
-void expect_load_error(const std::string& path, ErrorCode code, const std::vector<std::string>& phrases) {
+void expect_load_error(const std::string& path, ErrorCode code, const std::vector<std::string>& phrases,
+                       const LoadOptions& options = {}) {
   try {
-    Model::load(path);
+    Model::load(path, options);
     ADD_FAILURE() << "loaded " << path;
   } catch (const Error& e) {
     EXPECT_EQ(e.code(), code) << e.what();
@@ -178,6 +184,64 @@ TEST(Weights, Bf16AndF16CheckpointsLoad) {
     EXPECT_GT(worst, 0.0) << io::dtype_name(dtype) << " values are rounded";
     EXPECT_LE(worst, tolerance) << io::dtype_name(dtype);
   }
+}
+
+// Element `index` of an F32 tensor set to `value`.
+void set_f32(io::TensorToWrite& tensor, size_t index, float value) {
+  std::memcpy(tensor.bytes.data() + 4 * index, &value, sizeof value);
+}
+
+// A NaN or Inf weight is refused at load, naming the tensor, rather than showing up as NaN scores later.
+TEST(Weights, NonFiniteWeightIsRefusedNamingTheTensor) {
+  Checkpoint c = Checkpoint::tiny();
+  set_f32(c.find("temporal.mlp.up_proj.weight"), 5, std::numeric_limits<float>::quiet_NaN());
+  const std::string path = c.write("nan_weight.safetensors");
+  expect_load_error(path, ErrorCode::kFormat,
+                    {"nan_weight.safetensors: tensor 'temporal.mlp.up_proj.weight' holds a non-finite value",
+                     "nan at element 5 of 1152"});
+  // For a trusted file the check can be skipped; the NaN then reaches the weights as it is.
+  LoadOptions trusted;
+  trusted.check_finite = false;
+  const auto model = Model::load(path, trusted);
+  EXPECT_TRUE(std::isnan(model->impl().weights.temporal.up.weight.data()[5]));
+
+  c = Checkpoint::tiny();
+  set_f32(c.find("comparator.head.bias"), 0, -std::numeric_limits<float>::infinity());
+  expect_load_error(c.write("inf_weight.safetensors"), ErrorCode::kFormat,
+                    {"tensor 'comparator.head.bias' holds a non-finite value (-inf at element 0 of 1)"});
+}
+
+TEST(Weights, NonFiniteHalfPrecisionWeightsAreRefused) {
+  ModelConfig config = Model::load(kTinyModel)->config();
+  config.lora_rank = 0;
+  config.lora_alpha = 0;
+  // Inf in F16 and NaN in BF16, written as bit patterns.
+  for (const auto& [dtype, bits] : {std::pair{io::DType::kF16, uint16_t{0x7C00}},
+                                    std::pair{io::DType::kBF16, uint16_t{0x7FC1}}}) {
+    SCOPED_TRACE(io::dtype_name(dtype));
+    const std::string clean = tmp_path(std::string("finite_") + io::dtype_name(dtype) + ".safetensors");
+    write_synthetic_checkpoint(clean, config, 7, dtype);
+    Checkpoint c = Checkpoint::of(clean);
+    io::TensorToWrite& tensor = c.find("encoder.layer.1.mlp.down_proj.weight");
+    tensor.bytes[2 * 9] = static_cast<uint8_t>(bits & 0xFF);
+    tensor.bytes[2 * 9 + 1] = static_cast<uint8_t>(bits >> 8);
+    expect_load_error(c.write(std::string("nonfinite_") + io::dtype_name(dtype) + ".safetensors"),
+                      ErrorCode::kFormat,
+                      {"tensor 'encoder.layer.1.mlp.down_proj.weight' holds a non-finite value",
+                       dtype == io::DType::kF16 ? "(inf at element 9 " : "(nan at element 9 "});
+  }
+}
+
+// Finite adapters whose product overflows make the merged weight non-finite: refused the same way.
+TEST(Weights, LoraThatOverflowsWhenMergedIsRefused) {
+  Checkpoint c = Checkpoint::tiny();
+  const std::string p = "encoder.layer.0.attention.v_proj";
+  for (const char* part : {".lora_A", ".lora_B"}) {
+    io::TensorToWrite& t = c.find(p + part);
+    for (size_t i = 0; i < t.bytes.size() / 4; ++i) set_f32(t, i, 1e30f);
+  }
+  expect_load_error(c.write("lora_overflow.safetensors"), ErrorCode::kFormat,
+                    {"lora_overflow.safetensors", "LoRA adapters of '" + p + "'", "non-finite"});
 }
 
 }  // namespace

@@ -37,6 +37,10 @@ struct LoadOptions {
   /// kBF16 throws rarm::Error(kArgument) on a CPU without AVX512-BF16 (or with $RARM_ISA set to another
   /// kernel set).
   Precision precision = Precision::kF32;
+  /// Refuse a checkpoint with a NaN or ±Inf weight (rarm::Error(kFormat) naming the file and the tensor),
+  /// which would otherwise surface only as NaN scores. One pass over the stored weights: about 1 ms of the
+  /// 50–65 ms that loading the 12 MB rarm-tiny takes. Turn it off only for files you trust.
+  bool check_finite = true;
 };
 
 /// One tensor of the checkpoint as stored in the file.
@@ -49,7 +53,8 @@ struct TensorDescription {
 class Model {
  public:
   /// Loads and checks a checkpoint (docs/checkpoint-format.md): every file rule, the config, every
-  /// tensor's name, shape and dtype; merges LoRA. Throws rarm::Error naming the file and what is wrong.
+  /// tensor's name, shape and dtype, and (unless `check_finite` is off) that every weight is finite; merges
+  /// LoRA. Throws rarm::Error naming the file and what is wrong.
   static std::shared_ptr<const Model> load(const std::string& path, const LoadOptions& options = {});
   /// The default model: $RARM_MODEL if set, else the copy installed with rarm, else the source tree's
   /// (for programs run from a build tree). Throws rarm::Error(kIo) if none exists. See models/README.md.

@@ -51,11 +51,13 @@ class ProgressGate {
   ProgressGate(std::vector<float> progress_labels, std::vector<float> thresholds, RewardMode mode,
                int window = 0);
 
-  /// Fills the scored fields of `step` (scored, matched clip, score, threshold, confident, reward,
+  /// Fills the scored fields of `step` (scored, matched clip, score, threshold, confident, blank, reward,
   /// progress) from the row g(c_t, r_j), j = 0…M−1, and advances the progress. The matched clip is the
   /// row's best (ties: lowest j) or, with tracking, the end of the best path (ties: lowest j). A row holding
-  /// NaN, or with tracking any non-finite score, throws rarm::Error(kArgument) and changes nothing.
-  void score(const float* row, Step& step);
+  /// NaN, or with tracking any non-finite score, throws rarm::Error(kArgument) and changes nothing. With
+  /// `blank` (a frame of the clip is blank) the step is not confident in any mode and its reward is 0; the
+  /// row still extends the tracked paths.
+  void score(const float* row, Step& step, bool blank = false);
   /// Fills an unscored step: reward 0, the progress so far.
   void skip(Step& step) const;
   /// Starts a new episode: progress 0, and tracking starts over.

@@ -52,7 +52,8 @@ struct ReferenceOptions {
 class Reference {
  public:
   /// Encodes `frames` (time order, any size, RGB or BGR). Throws rarm::Error(kArgument) if there are fewer
-  /// than (T−1)·stride + 1 frames, or naming the frame that is invalid.
+  /// than (T−1)·stride + 1 frames, if every frame is blank (is_blank_frame), or naming the frame that is
+  /// invalid.
   static std::shared_ptr<const Reference> from_frames(std::shared_ptr<const Model> model,
                                                       const std::vector<FrameView>& frames,
                                                       const ReferenceOptions& options = {});

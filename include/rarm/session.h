@@ -64,7 +64,11 @@ struct Step {
   int matched_clip = -1;    ///< j* (scored steps only): the row's best match, or the tracked one
   float match_score = std::numeric_limits<float>::quiet_NaN();  ///< g(c_t, r_{j*})
   float threshold = std::numeric_limits<float>::quiet_NaN();    ///< δ_{j*}
-  bool confident = false;   ///< match_score ≥ threshold (always true in kUngated)
+  bool confident = false;   ///< match_score ≥ threshold (always true in kUngated), and the clip is not blank
+  /// Scored steps only: a frame of the clip is blank (is_blank_frame). Such a step is never confident and
+  /// earns nothing, in every mode: no progress, reward 0 (also in kSimilarity, where 0 is what an unscored
+  /// step earns). Frames given to `push_encoded` are never taken as blank.
+  bool blank = false;
   std::vector<float> scores;  ///< g(c_t, r_j) for all j, when `keep_scores`
 };
 
@@ -79,7 +83,8 @@ class RewardSession {
   RewardSession& operator=(RewardSession&&) noexcept;
 
   /// Adds the next frame of the episode. A frame that is rejected (rarm::Error) leaves the session as it
-  /// was, so the caller may push a corrected frame.
+  /// was, so the caller may push a corrected frame. A blank frame (is_blank_frame) is accepted, but no clip
+  /// holding it earns anything (Step::blank).
   Step push(const FrameView& frame);
   /// Pushes a whole rollout at once, encoding its frames in batches; returns the same Steps as pushing them
   /// one by one.
@@ -87,8 +92,9 @@ class RewardSession {
   /// Adds the next frame as its pooled tokens (G²·D floats from `Model::encode_frame(s)` of this session's
   /// model) and returns the Step that pushing the frame itself gives: one camera stream scored against
   /// several references of one model is then encoded once. Encode the frame cropped to the reference's
-  /// focus (`reference->focus().crop(frame)`), as push() does. A vector of the wrong size is rejected
-  /// (rarm::Error) and leaves the session as it was.
+  /// focus (`reference->focus().crop(frame)`), as push() does. A vector of the wrong size, or holding NaN or
+  /// ±Inf, is rejected (rarm::Error naming the frame and the value) and leaves the session as it was.
+  /// Tokens carry no pixels: the blank-frame rule of push() (is_blank_frame) cannot apply to them.
   Step push_encoded(const std::vector<float>& pooled_frame);
   /// Starts a new episode: progress 0, frame history cleared. The reference stays.
   void reset();

@@ -39,8 +39,9 @@ Precision parse_precision(const std::string& name) {
 
 // pybind11 holds no pointers to const; every Model method is const, so Python cannot change one.
 std::shared_ptr<Model> load(const std::filesystem::path& path, const std::string& access,
-                            const std::string& precision) {
-  const LoadOptions options{parse_access(access), parse_precision(precision)};
+                            const std::string& precision, bool check_finite) {
+  LoadOptions options{parse_access(access), parse_precision(precision)};
+  options.check_finite = check_finite;
   py::gil_scoped_release release;
   return std::const_pointer_cast<Model>(Model::load(path.string(), options));
 }
@@ -113,15 +114,16 @@ void bind_model(py::module_& module) {
       module, "Model",
       "A loaded RARM checkpoint. Immutable; share one among any number of references, sessions and threads.")
       .def_static("load", &load, py::arg("path"), py::kw_only(), py::arg("access") = "auto",
-                  py::arg("precision") = "f32",
+                  py::arg("precision") = "f32", py::arg("check_finite") = true,
                   "Loads and checks a checkpoint. access: \"auto\" (memory-map, else read), \"map\" or "
                   "\"read\". precision: \"f32\", or \"bf16\" for bf16 linear layers (CPUs with AVX512-BF16; "
-                  "about twice the GEMM speed, scores within about 1e-2). Raises rarm.Error naming the file "
-                  "and what is wrong.")
+                  "about twice the GEMM speed, scores within about 1e-2). check_finite=False skips the check "
+                  "that every weight is finite (for files you trust). Raises rarm.Error naming the file and "
+                  "what is wrong.")
       .def_static(
           "default",
           [](const std::string& access, const std::string& precision) {
-            return load(Model::default_path(), access, precision);
+            return load(Model::default_path(), access, precision, /*check_finite=*/true);
           },
           py::kw_only(), py::arg("access") = "auto", py::arg("precision") = "f32",
           "Loads the default model: $RARM_MODEL, else the copy installed with rarm, else the source tree's.")

@@ -87,7 +87,10 @@ void bind_step(py::module_& module) {
       .def_readonly("matched_clip", &Step::matched_clip, "j*, the best-matching reference clip.")
       .def_readonly("match_score", &Step::match_score, "g(c_t, r_j*).")
       .def_readonly("threshold", &Step::threshold, "δ_j*.")
-      .def_readonly("confident", &Step::confident, "match_score ≥ threshold.")
+      .def_readonly("confident", &Step::confident, "match_score ≥ threshold, and the clip is not blank.")
+      .def_readonly("blank", &Step::blank,
+                    "A frame of the scored clip is blank (every channel's spread under 1 level): never "
+                    "confident, no reward.")
       .def_property_readonly(
           "scores",
           [](py::object self) {

@@ -7,7 +7,6 @@
 #include <cstring>
 #include <iterator>
 #include <limits>
-#include <set>
 #include <sstream>
 #include <tuple>
 #include <utility>
@@ -129,50 +128,111 @@ std::string describe(const json& value) {
   return text;
 }
 
-// Parses the header, throwing on a key that repeats within one object: nlohmann::json would silently keep
-// the last one, and a duplicate tensor name must not be able to hide another tensor.
-json parse_json_rejecting_duplicates(const std::string& label, const char* begin, const char* end) {
+// Builds the header's JSON from the parser's SAX events, in one pass. It throws on a key that repeats within
+// one object (nlohmann::json would silently keep the last one, and a duplicate tensor name must not be able
+// to hide another tensor) and on more than kMaxTensors tensors. nlohmann's callback parser could check the
+// keys too, but it scans the enclosing container at every closing bracket: quadratic in the entry count.
+class HeaderBuilder {
+ public:
+  explicit HeaderBuilder(const std::string& label) : label_(label) {}
+
+  bool null() { return add(nullptr); }
+  bool boolean(bool value) { return add(value); }
+  bool number_integer(json::number_integer_t value) { return add(value); }
+  bool number_unsigned(json::number_unsigned_t value) { return add(value); }
+  bool number_float(json::number_float_t value, const json::string_t& /*text*/) { return add(value); }
+  bool string(json::string_t& value) { return add(std::move(value)); }
+  bool binary(json::binary_t& value) { return add(json::binary(std::move(value))); }  // never in JSON text
+  bool start_object(std::size_t /*size*/) { return open(json::object()); }
+  bool start_array(std::size_t /*size*/) { return open(json::array()); }
+  bool end_object() { return close(); }
+  bool end_array() { return close(); }
+
+  bool key(json::string_t& key) {
+    if (depth_ == 1 && key != kMetadataKey) ++tensor_count_;
+    if (tensor_count_ > kMaxTensors) return true;  // only counting now, to name the count in the error
+    OpenContainer& object = open_.back();
+    const auto [slot, inserted] = object.value->emplace(std::move(key), nullptr);
+    if (!inserted) duplicate(slot.key());
+    object.slot = &slot.value();
+    object.slot_key = &slot.key();
+    return true;
+  }
+
+  template <typename Exception>
+  bool parse_error(std::size_t /*position*/, const std::string& /*last_token*/, const Exception& error) {
+    throw error;
+  }
+
+  json take_root() { return std::move(root_); }
+
+ private:
   struct OpenContainer {
-    std::string key;  // the key this container is the value of ("" inside arrays and at the top)
-    bool is_object;
-    std::set<std::string> keys;
-  };
-  std::vector<OpenContainer> open;
-  std::string last_key;
-
-  const auto on_duplicate = [&](const std::string& key) {
-    const bool top_level = open.size() == 1;
-    const bool tensor_level = open.size() == 2 && open[0].is_object && open[1].is_object;
-    if (top_level && key != kMetadataKey) format_error(label, "duplicate tensor name '", key, "'");
-    if (tensor_level && open[1].key == kMetadataKey) {
-      format_error(label, kMetadataKey, ": duplicate key '", key, "'");
-    }
-    if (tensor_level) format_error(label, "tensor '", open[1].key, "': duplicate key '", key, "'");
-    format_error(label, "duplicate key '", key, "' in the header");
+    json* value;
+    const std::string* key;  // the key this container is the value of (null inside arrays and at the top)
+    json* slot = nullptr;    // in an object: where the value of the last key goes
+    const std::string* slot_key = nullptr;
   };
 
-  const json::parser_callback_t callback = [&](int /*depth*/, json::parse_event_t event, json& parsed) {
-    switch (event) {
-      case json::parse_event_t::object_start:
-      case json::parse_event_t::array_start: {
-        const bool in_object = !open.empty() && open.back().is_object;
-        open.push_back({in_object ? last_key : std::string(), event == json::parse_event_t::object_start, {}});
-        break;
-      }
-      case json::parse_event_t::object_end:
-      case json::parse_event_t::array_end:
-        open.pop_back();
-        break;
-      case json::parse_event_t::key:
-        last_key = parsed.get<std::string>();
-        if (!open.back().keys.insert(last_key).second) on_duplicate(last_key);
-        break;
-      case json::parse_event_t::value:
-        break;
+  bool building() const { return tensor_count_ <= kMaxTensors; }
+
+  // Where the next value goes, and the key it is the value of (null if none).
+  std::pair<json*, const std::string*> place() {
+    if (open_.empty()) return {&root_, nullptr};
+    OpenContainer& parent = open_.back();
+    if (parent.value->is_object()) return {parent.slot, parent.slot_key};
+    parent.value->push_back(nullptr);
+    return {&parent.value->back(), nullptr};
+  }
+
+  template <typename Value>
+  bool add(Value&& value) {
+    if (building()) *place().first = std::forward<Value>(value);
+    return true;
+  }
+
+  bool open(json empty) {
+    ++depth_;
+    if (building()) {
+      const auto [where, key] = place();
+      *where = std::move(empty);
+      open_.push_back({where, key});
     }
     return true;
-  };
-  return json::parse(begin, end, callback);
+  }
+
+  bool close() {
+    --depth_;
+    if (building()) {
+      open_.pop_back();
+    } else if (depth_ == 0) {
+      format_error(label_, "header lists ", tensor_count_, " tensors, more than the limit of ", kMaxTensors);
+    }
+    return true;
+  }
+
+  [[noreturn]] void duplicate(const std::string& key) const {
+    const bool top_level = open_.size() == 1;
+    const bool tensor_level = open_.size() == 2 && open_[0].value->is_object() && open_[1].value->is_object();
+    if (top_level && key != kMetadataKey) format_error(label_, "duplicate tensor name '", key, "'");
+    if (tensor_level && *open_[1].key == kMetadataKey) {
+      format_error(label_, kMetadataKey, ": duplicate key '", key, "'");
+    }
+    if (tensor_level) format_error(label_, "tensor '", *open_[1].key, "': duplicate key '", key, "'");
+    format_error(label_, "duplicate key '", key, "' in the header");
+  }
+
+  const std::string& label_;
+  json root_;
+  std::vector<OpenContainer> open_;
+  int64_t depth_ = 0;  // containers open, counted also once only counting
+  size_t tensor_count_ = 0;
+};
+
+json parse_json_rejecting_duplicates(const std::string& label, const char* begin, const char* end) {
+  HeaderBuilder builder(label);
+  json::sax_parse(begin, end, &builder);  // strict: the whole input must be one value
+  return builder.take_root();
 }
 
 // True if the bytes hold one JSON value followed by something else; used only to explain a parse error.

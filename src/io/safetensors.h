@@ -35,6 +35,11 @@ struct TensorInfo {
 
 inline constexpr size_t kMaxHeaderSize = 100'000'000;
 inline constexpr size_t kMaxRank = 8;
+/// Most tensors a header may list (its __metadata__ not counted). A rarm checkpoint has fewer than 2 000 (at
+/// most 64 encoder layers of 25 tensors with LoRA, and about 40 more); 65 536 leaves room for any other
+/// safetensors file a tool opens, and bounds the memory a hostile header can make the parser ask for. More
+/// tensors are refused, naming the file and the count.
+inline constexpr size_t kMaxTensors = 65'536;
 
 /// A validated safetensors file. Immutable and thread-safe after `open`.
 class SafetensorsFile {

@@ -2,6 +2,7 @@
 #include <charconv>
 #include <cmath>
 #include <cstdlib>
+#include <limits>
 #include <set>
 
 #include <nlohmann/json.hpp>
@@ -33,11 +34,21 @@ int get_int(const Json& j, const char* name, int lo, int hi) {
   return static_cast<int>(x);
 }
 
+// Every number of the config ends up in float32 arithmetic (the normalisation, the weights, the gate), where
+// a double beyond its range would be inf, so each is checked in that range. Converting such a double to
+// float is also undefined behaviour, so the check comes first.
+bool fits_float(double x) { return std::isfinite(x) && std::fabs(x) <= std::numeric_limits<float>::max(); }
+
+// "finite as a 32-bit float (magnitude at most …)".
+std::string float_range_rule(const char* as = "as a 32-bit float") {
+  return str_cat("finite ", as, " (magnitude at most ", std::numeric_limits<float>::max(), ")");
+}
+
 double get_double(const Json& j, const char* name) {
   const Json& v = field(j, name);
   need(v.is_number(), name, "must be a number");
   const double x = v.get<double>();
-  need(std::isfinite(x), name, "must be finite");
+  need(fits_float(x), name, str_cat("must be ", float_range_rule(), ", got ", x));
   return x;
 }
 
@@ -46,11 +57,15 @@ std::array<float, 3> get_rgb(const Json& j, const char* name) {
   need(v.is_array() && v.size() == 3, name, "must be an array of 3 numbers");
   std::array<float, 3> out{};
   for (int c = 0; c < 3; ++c) {
-    need(v[c].is_number() && std::isfinite(v[c].get<double>()), name, "must hold finite numbers");
-    out[c] = v[c].get<float>();
+    need(v[c].is_number(), name, "must hold 3 numbers");
+    const double x = v[c].get<double>();
+    need(fits_float(x), name, str_cat("must hold numbers ", float_range_rule("as 32-bit floats"), ", got ", x));
+    out[c] = static_cast<float>(x);
   }
   return out;
 }
+
+constexpr const char* kChannelNames[3] = {"red", "green", "blue"};
 
 const std::set<std::string>& known_keys() {
   static const std::set<std::string> keys = {
@@ -141,12 +156,30 @@ ModelConfig ModelConfig::from_json(const std::string& text) {
 void ModelConfig::validate() const {
   need(image_size % patch_size == 0, "image_size",
        str_cat("must be a multiple of patch_size ", patch_size, ", got ", image_size));
-  for (int ch = 0; ch < 3; ++ch) need(image_std[ch] > 0, "image_std", "must be positive");
+  for (int ch = 0; ch < 3; ++ch) {
+    need(std::isfinite(image_mean[ch]), "image_mean", str_cat("must hold finite numbers, got ", image_mean[ch]));
+    need(std::isfinite(image_std[ch]), "image_std", str_cat("must hold finite numbers, got ", image_std[ch]));
+    need(image_std[ch] > 0, "image_std", "must be positive (as 32-bit floats)");
+    // Preprocessing computes (level / 255 − mean) / std in float: every level must stay finite.
+    for (const float level : {0.0f, 1.0f}) {
+      const float normalised = (level - image_mean[ch]) / image_std[ch];
+      RARM_CHECK(std::isfinite(normalised), ErrorCode::kConfig, "rarm.config: 'image_mean' and 'image_std' send ",
+                 kChannelNames[ch], " level ", level * 255, " to ", normalised, ", not a finite 32-bit float");
+    }
+  }
   need(encoder_dim % encoder_heads == 0 && (encoder_dim / encoder_heads) % 4 == 0, "encoder_heads",
        str_cat("must split encoder_dim ", encoder_dim, " into heads of a multiple of 4 dims"));
   need(encoder_rope_base > 1, "encoder_rope_base", "must be > 1");
-  need(layer_norm_eps > 0 && layer_norm_eps <= 0.1, "layer_norm_eps", "must be in (0, 0.1]");
+  // The norms take eps as a float, where a tiny double is 0.
+  need(layer_norm_eps > 0 && layer_norm_eps <= 0.1 && static_cast<float>(layer_norm_eps) > 0, "layer_norm_eps",
+       str_cat("must be in (0, 0.1] as a 32-bit float, got ", layer_norm_eps));
+  need(fits_float(lora_alpha), "lora_alpha", str_cat("must be ", float_range_rule(), ", got ", lora_alpha));
   need(lora_rank == 0 || lora_alpha != 0, "lora_alpha", "must be non-zero when lora_rank > 0");
+  need(fits_float(encoder_rope_base), "encoder_rope_base",
+       str_cat("must be ", float_range_rule(), ", got ", encoder_rope_base));
+  need(fits_float(temporal_rope_base), "temporal_rope_base",
+       str_cat("must be ", float_range_rule(), ", got ", temporal_rope_base));
+  need(fits_float(gate_slack), "gate_slack", str_cat("must be ", float_range_rule(), ", got ", gate_slack));
   need(pool_grid <= grid(), "pool_grid",
        str_cat("must be at most the patch grid ", grid(), ", got ", pool_grid));
   need(temporal_dim % temporal_heads == 0 && (temporal_dim / temporal_heads) % 2 == 0,

@@ -86,7 +86,7 @@ std::shared_ptr<const Model> Model::load(const std::string& path, const LoadOpti
          "' (this CPU runs: ", runs, ")");
   }
   ModelConfig config = read_config(file);
-  ModelWeights weights = load_weights(file, config, options.precision);
+  ModelWeights weights = load_weights(file, config, options.precision, options.check_finite);
   auto impl = std::make_unique<detail::ModelImpl>(path, std::move(config), std::move(weights));
   impl->precision = options.precision;
   for (const io::TensorInfo& t : file.tensors()) {

@@ -14,8 +14,8 @@ constexpr const char* kConfigKey = "rarm.config";
 // Reads named tensors of a checked file into compute layout.
 class WeightReader {
  public:
-  WeightReader(const io::SafetensorsFile& file, const ModelConfig& config)
-      : file_(file), eps_(static_cast<float>(config.layer_norm_eps)) {}
+  WeightReader(const io::SafetensorsFile& file, const ModelConfig& config, bool check_finite)
+      : file_(file), eps_(static_cast<float>(config.layer_norm_eps)), check_finite_(check_finite) {}
 
   Mat matrix(const std::string& name, Eigen::Index rows, Eigen::Index cols) const {
     const std::vector<float> values = file_.to_f32(file_.get(name));
@@ -36,14 +36,32 @@ class WeightReader {
     const int64_t dim = file_.get(name + ".weight").shape[0];
     return LayerNorm{vector(name + ".weight", dim), vector(name + ".bias", dim), eps_};
   }
+  // Finite adapters can still overflow when merged.
+  void check_merged(const Mat& weight, const std::string& name) const {
+    RARM_CHECK(!check_finite_ || weight.allFinite(), ErrorCode::kFormat, file_.path(), ": merging the LoRA "
+               "adapters of '", name, "' into its weight gives non-finite values");
+  }
 
  private:
   const io::SafetensorsFile& file_;
   float eps_;
+  bool check_finite_;
 };
 
 bool is_float(io::DType d) {
   return d == io::DType::kF32 || d == io::DType::kF16 || d == io::DType::kBF16;
+}
+
+// Index of the first element of `count` little-endian values of `width` bytes whose exponent bits, within
+// the value's top two bytes, are all set (±Inf or NaN), or `count` if none. No value is converted: this is
+// one pass over the bytes, which are not necessarily aligned.
+size_t first_non_finite(const uint8_t* bytes, size_t count, size_t width, uint16_t exponent_mask) {
+  for (size_t i = 0; i < count; ++i) {
+    const uint8_t* top = bytes + i * width + width - 2;
+    const uint16_t high = static_cast<uint16_t>(top[0] | (top[1] << 8));
+    if ((high & exponent_mask) == exponent_mask) return i;
+  }
+  return count;
 }
 
 EncoderLayerWeights read_encoder_layer(const WeightReader& w, const ModelConfig& c, int index) {
@@ -60,6 +78,7 @@ EncoderLayerWeights read_encoder_layer(const WeightReader& w, const ModelConfig&
       const Mat a = w.matrix(name + ".lora_A", c.lora_rank, c.encoder_dim);
       const Mat b = w.matrix(name + ".lora_B", c.encoder_dim, c.lora_rank);
       projections[i]->weight += static_cast<float>(c.lora_alpha / c.lora_rank) * (b * a);
+      w.check_merged(projections[i]->weight, name);
     }
   }
   l.layer_scale1 = w.vector(p + ".layer_scale1.lambda1", c.encoder_dim);
@@ -102,9 +121,32 @@ void check_tensors(const io::SafetensorsFile& file, const ModelConfig& config) {
   }
 }
 
-ModelWeights load_weights(const io::SafetensorsFile& file, const ModelConfig& c, Precision precision) {
+void check_finite_weights(const io::SafetensorsFile& file) {
+  for (const io::TensorInfo& t : file.tensors()) {
+    uint16_t exponent_mask;  // of the value's top 16 bits
+    switch (t.dtype) {
+      case io::DType::kF32: exponent_mask = 0x7F80; break;
+      case io::DType::kBF16: exponent_mask = 0x7F80; break;
+      case io::DType::kF16: exponent_mask = 0x7C00; break;
+      default: continue;  // check_tensors refuses the other dtypes
+    }
+    const size_t width = io::dtype_size(t.dtype), count = t.nbytes / width;
+    const size_t bad = first_non_finite(t.data, count, width, exponent_mask);
+    if (bad == count) continue;
+    io::TensorInfo one = t;  // just the bad element, converted to say what it is
+    one.data = t.data + bad * width;
+    one.nbytes = width;
+    one.shape = {1};
+    fail(ErrorCode::kFormat, file.path(), ": tensor '", t.name, "' holds a non-finite value (",
+         file.to_f32(one).front(), " at element ", bad, " of ", count, "); a checkpoint must hold finite weights");
+  }
+}
+
+ModelWeights load_weights(const io::SafetensorsFile& file, const ModelConfig& c, Precision precision,
+                          bool check_finite) {
   check_tensors(file, c);
-  const WeightReader w(file, c);
+  if (check_finite) check_finite_weights(file);
+  const WeightReader w(file, c, check_finite);
   ModelWeights m;
   EncoderWeights& e = m.encoder;
   const int D = c.encoder_dim, P = c.patch_size;

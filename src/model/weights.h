@@ -56,9 +56,14 @@ ModelConfig read_config(const io::SafetensorsFile& file);
 /// every shape and dtype right) and throws rarm::Error naming the file, the tensor and both shapes.
 void check_tensors(const io::SafetensorsFile& file, const ModelConfig& config);
 
+/// Throws rarm::Error(kFormat) naming the file, the tensor, the value and its element when a float tensor
+/// holds NaN or ±Inf. One pass over the stored bits; nothing is converted.
+void check_finite_weights(const io::SafetensorsFile& file);
+
 /// Checks, converts to f32 and merges LoRA (W ← W + (alpha/rank)·B·A).
-/// Reads and checks every tensor; the linear layers are packed for `precision`'s GEMM.
+/// Reads and checks every tensor; the linear layers are packed for `precision`'s GEMM. With `check_finite`,
+/// every weight, and every LoRA-merged weight, must be finite (check_finite_weights).
 ModelWeights load_weights(const io::SafetensorsFile& file, const ModelConfig& config,
-                          Precision precision = Precision::kF32);
+                          Precision precision = Precision::kF32, bool check_finite = true);
 
 }  // namespace rarm

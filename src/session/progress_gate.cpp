@@ -138,7 +138,7 @@ int ProgressGate::track(const float* row) {
   return best;
 }
 
-void ProgressGate::score(const float* row, Step& step) {
+void ProgressGate::score(const float* row, Step& step, bool blank) {
   int best = 0;
   for (int j = 0; j < clip_count(); ++j) {
     RARM_CHECK(!std::isnan(row[j]), ErrorCode::kArgument, "score of reference clip ", j,
@@ -152,7 +152,8 @@ void ProgressGate::score(const float* row, Step& step) {
   step.matched_clip = best;
   step.match_score = row[best];
   step.threshold = thresholds_[best];
-  step.confident = mode_ == RewardMode::kUngated || row[best] >= thresholds_[best];
+  step.blank = blank;
+  step.confident = !blank && (mode_ == RewardMode::kUngated || row[best] >= thresholds_[best]);
   const float previous = progress_;
   if (step.confident && labels_[best] > previous) progress_ = labels_[best];
   step.progress = progress_;
@@ -160,7 +161,7 @@ void ProgressGate::score(const float* row, Step& step) {
     case RewardMode::kBinary:
     case RewardMode::kUngated: step.reward = progress_ > previous ? 1.0f : 0.0f; break;
     case RewardMode::kDelta: step.reward = progress_ - previous; break;
-    case RewardMode::kSimilarity: step.reward = row[best]; break;
+    case RewardMode::kSimilarity: step.reward = blank ? 0.0f : row[best]; break;
   }
 }
 

@@ -42,6 +42,10 @@ std::shared_ptr<const Reference> Reference::from_frames(std::shared_ptr<const Mo
              frames.size(), " frames; a clip of ", c.clip_length, " frames at stride ", stride,
              " needs at least ", span + 1);
   for (size_t f = 0; f < frames.size(); ++f) validate_numbered_frame(frames[f], f, "reference frame");
+  // Rollouts are matched to what the demonstration shows; one that shows nothing would calibrate a gate on noise.
+  RARM_CHECK(!std::all_of(frames.begin(), frames.end(), is_blank_frame), ErrorCode::kArgument,
+             "the reference has no contrast: each of its ", frames.size(), " frames is blank (in every channel the "
+             "standard deviation is below ", kBlankFrameDeviation, " level)");
   const double slack = options.slack.value_or(c.gate_slack);
   // calibrate_gate checks the slack too, but only after the encoding: a bad one should not cost it.
   RARM_CHECK(std::isfinite(slack) && slack >= 0, ErrorCode::kArgument,

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "rarm/session.h"
 
+#include <cmath>
 #include <optional>
 #include <set>
 
@@ -16,6 +17,7 @@ struct RewardSession::State {
   struct KeptFrame {
     int64_t frame = -1;
     Mat tokens;
+    bool blank = false;  // is_blank_frame of the frame as pushed
   };
 
   std::shared_ptr<const Reference> reference;
@@ -106,23 +108,31 @@ struct RewardSession::State {
     ref().model_impl().encoder.encode_pooled(&input, 1, &encoded, pool());
   }
 
-  // Scores frame t (pooled = its tokens, null when not needed) and commits it. Everything that can throw
-  // happens before the state changes.
-  Step advance(const Mat* pooled, ThreadPool& compute) {
+  // Scores frame t (pooled = its tokens, null when not needed; blank: whether it is a blank frame) and
+  // commits it. Everything that can throw happens before the state changes.
+  Step advance(const Mat* pooled, bool blank, ThreadPool& compute) {
     const int64_t t = frames_seen;
     Step step;
     step.frame_index = t;
     if (is_scored(t)) {
       clip.clear();
+      bool clip_blank = false;
       for (int k = 0; k < config().clip_length; ++k) {
         const int64_t f = detail::clip_frame(t, k, config().clip_length, ref().frame_stride);
-        clip.push_back(f == t ? pooled : find(f));
+        if (f == t) {
+          clip.push_back(pooled);
+          clip_blank |= blank;
+        } else {
+          const KeptFrame& kept_frame = find(f);
+          clip.push_back(&kept_frame.tokens);
+          clip_blank |= kept_frame.blank;
+        }
       }
       const detail::ModelImpl& model = ref().model_impl();
       model.clip_encoder.encode(clip, compute, clip_tokens);
       model.comparator.query(clip_tokens, compute, query);
       model.comparator.score_all(query, refs, compute, row, pair_scratch);
-      gate.score(row.data(), step);  // the last call that can throw; it changes nothing when it does
+      gate.score(row.data(), step, clip_blank);  // the last call that can throw; it changes nothing when it does
       if (options.keep_scores) step.scores = row;
     } else {
       gate.skip(step);
@@ -136,6 +146,7 @@ struct RewardSession::State {
         if (k.frame < 0) {
           k.frame = t;
           k.tokens = *pooled;
+          k.blank = blank;
           break;
         }
       }
@@ -145,9 +156,9 @@ struct RewardSession::State {
     return step;
   }
 
-  const Mat* find(int64_t frame) const {
+  const KeptFrame& find(int64_t frame) const {
     for (const KeptFrame& k : kept) {
-      if (k.frame == frame) return &k.tokens;
+      if (k.frame == frame) return k;
     }
     fail(ErrorCode::kInternal, "frame ", frame, " was not kept for its clip");
   }
@@ -182,15 +193,23 @@ Step RewardSession::push(const FrameView& frame) {
     const FrameView matched = s.as_encoded(frame, 0, s.matched);
     if (needed) s.encode(matched);
   }
-  return s.advance(needed ? &s.encoded : nullptr, s.pool());
+  const bool blank = needed && is_blank_frame(frame);  // as given: a colour match would stretch a near-flat frame
+  return s.advance(needed ? &s.encoded : nullptr, blank, s.pool());
 }
 
 Step RewardSession::push_encoded(const std::vector<float>& pooled_frame) {
   State& s = *state_;
   RARM_CHECK(!s.transforms_frames(), ErrorCode::kArgument, "push_encoded gets encoded tokens, which cannot "
              "be aligned or colour-matched: use push() or a session without align_view and match_colour");
-  s.encoded = detail::to_mat(pooled_frame, s.config().pooled_tokens(), s.config().encoder_dim, "pooled frame");
-  return s.advance(s.is_needed(s.frames_seen) ? &s.encoded : nullptr, s.pool());
+  // Kept, a non-finite value would make every clip it joins throw, blaming the checkpoint, until reset().
+  const int dim = s.config().encoder_dim;
+  for (size_t i = 0; i < pooled_frame.size(); ++i) {
+    RARM_CHECK(std::isfinite(pooled_frame[i]), ErrorCode::kArgument, "push_encoded: frame ", s.frames_seen,
+               ": pooled frame holds ", pooled_frame[i], " at value ", i, " (token ", i / dim, ", channel ", i % dim,
+               "); tokens must be finite");
+  }
+  s.encoded = detail::to_mat(pooled_frame, s.config().pooled_tokens(), dim, "pooled frame");
+  return s.advance(s.is_needed(s.frames_seen) ? &s.encoded : nullptr, /*blank=*/false, s.pool());
 }
 
 std::vector<Step> RewardSession::push_all(const std::vector<FrameView>& frames) {
@@ -200,6 +219,7 @@ std::vector<Step> RewardSession::push_all(const std::vector<FrameView>& frames) 
   std::vector<FrameView> needed;
   std::vector<size_t> needed_index;
   std::vector<std::vector<uint8_t>> matched(frames.size());  // empty unless the frames are transformed
+  std::vector<bool> blank(frames.size());
   for (size_t f = 0; f < frames.size(); ++f) {
     const int64_t offset = static_cast<int64_t>(f);
     const bool used = s.is_needed(s.frames_seen + offset);
@@ -208,6 +228,7 @@ std::vector<Step> RewardSession::push_all(const std::vector<FrameView>& frames) 
     if (used) {
       needed.push_back(frame);
       needed_index.push_back(f);
+      blank[f] = is_blank_frame(frames[f]);
     }
   }
   std::vector<Mat> pooled(frames.size());
@@ -219,7 +240,9 @@ std::vector<Step> RewardSession::push_all(const std::vector<FrameView>& frames) 
     for (size_t i = begin; i < end; ++i) pooled[needed_index[i]] = std::move(batch[i - begin]);
   }
   std::vector<Step> steps;
-  for (const Mat& p : pooled) steps.push_back(s.advance(p.size() ? &p : nullptr, s.pool()));
+  for (size_t f = 0; f < frames.size(); ++f) {
+    steps.push_back(s.advance(pooled[f].size() ? &pooled[f] : nullptr, blank[f], s.pool()));
+  }
   return steps;
 }
 
@@ -269,7 +292,8 @@ std::vector<Step> RewardSession::push_batch(const std::vector<RewardSession*>& s
   }
   std::vector<Step> steps;
   for (size_t i = 0; i < sessions.size(); ++i) {
-    steps.push_back(sessions[i]->state_->advance(pooled[i].size() ? &pooled[i] : nullptr, pool));
+    const bool blank = pooled[i].size() && is_blank_frame(frames[i]);
+    steps.push_back(sessions[i]->state_->advance(pooled[i].size() ? &pooled[i] : nullptr, blank, pool));
   }
   return steps;
 }

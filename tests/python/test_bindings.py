@@ -367,6 +367,19 @@ def test_reward_modes(reference, rollout):
     assert error.value.code == "argument"
 
 
+@pytest.mark.parametrize("mode", ["binary", "delta", "ungated", "similarity"])
+def test_blank_frames_earn_nothing(reference, rollout, mode):
+    blank = np.full_like(rollout, 240)
+    steps = rarm.RewardSession(reference, mode=mode).push_all(blank)
+    assert all(s.blank and not s.confident for s in steps if s.scored)
+    assert sum(s.reward for s in steps) == 0 and steps[-1].progress == 0
+    assert not any(s.blank for s in rarm.RewardSession(reference, mode=mode).push_all(rollout))
+
+
+def test_load_can_skip_the_finite_check(model):
+    assert rarm.Model.load(model.path, check_finite=False).parameter_count == model.parameter_count
+
+
 def test_track_pace_reaches_the_session(reference, rollout):
     # The tracking itself is tested on hand-made rows in C++ (test_match_tracking); here: the option arrives.
     # A window as wide as the reference reaches every clip, so it gives the untracked steps.

@@ -235,8 +235,9 @@ def test_calibrate_self_replay_matches_the_self_scores(videos):
 
 
 def test_calibrate_reads_an_image_folder(tmp_path):
+    ramp = np.add.outer(np.arange(24), np.arange(24)).astype(np.uint8)  # contrast: blank references are refused
     for t in range(CLIP_SPAN + 1):
-        cv2.imwrite(str(tmp_path / f"{t:03d}.png"), np.full((24, 24, 3), 30 * t, np.uint8))
+        cv2.imwrite(str(tmp_path / f"{t:03d}.png"), np.dstack([ramp + 30 * t] * 3))
     result = run("calibrate", "--reference", tmp_path, "--model", MODEL, "--quiet")
     assert re.search(r"^clips\s+2 ", result.stdout, re.M)
 
