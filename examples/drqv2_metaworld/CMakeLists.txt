@@ -34,7 +34,7 @@ rarm_set_warnings(drqv2_agent)
 
 add_executable(drqv2_metaworld main.cpp)
 set_target_properties(drqv2_metaworld PROPERTIES OUTPUT_NAME drqv2-metaworld)
-target_link_libraries(drqv2_metaworld PRIVATE drqv2_agent rarm_args ${TORCH_LIBRARIES})
+target_link_libraries(drqv2_metaworld PRIVATE drqv2_agent rarm_args)
 rarm_set_warnings(drqv2_metaworld)
 
 if(RARM_BUILD_TESTS)

@@ -135,6 +135,8 @@ struct DrQV2Agent::Impl {
   std::mt19937_64 exploration_rng;
 };
 
+void set_torch_threads(int threads) { torch::set_num_threads(threads); }
+
 DrQV2Agent::DrQV2Agent(const AgentConfig& config) : config_(config) {
   torch::manual_seed(config.seed);
   impl_ = std::make_unique<Impl>(config);

@@ -45,6 +45,9 @@ struct UpdateMetrics {
   double batch_reward = 0.0;
 };
 
+/// torch's threads for the whole process (its intra-op pool).
+void set_torch_threads(int threads);
+
 class DrQV2Agent {
  public:
   explicit DrQV2Agent(const AgentConfig& config);

@@ -7,8 +7,6 @@
 #include <string>
 #include <vector>
 
-#include <torch/torch.h>
-
 #include "args.h"
 #include "trainer.h"
 
@@ -114,7 +112,7 @@ int main(int argc, char** argv) {
       return 0;
     }
     rarm::drqv2::TrainConfig config = config_from(args);
-    torch::set_num_threads(config.threads);
+    rarm::drqv2::set_torch_threads(config.threads);
     rarm::drqv2::Trainer trainer(config);
     trainer.run(args.has("quiet") ? std::function<void(const rarm::drqv2::Progress&)>{} : print_progress);
     const auto& evals = trainer.evaluations();
