@@ -75,7 +75,9 @@ def plot(found, out_dir, metric):
             steps, success, progress = on_common_steps(found[task][reward])
             values = success if metric == "success" else progress
             mean = values.mean(axis=0)
-            line, = ax.plot(steps, mean, label=f"{reward} ({values.shape[0]} seeds)")
+            seeds = values.shape[0]
+            line, = ax.plot(steps, mean, label=f"{reward} ({seeds} seed{'s' if seeds > 1 else ''}, "
+                                                 f"last {mean[-1]:.2f})")
             if values.shape[0] > 1:
                 ax.fill_between(steps, values.min(axis=0), values.max(axis=0), color=line.get_color(), alpha=0.15)
         ax.set_title(task)
@@ -133,8 +135,12 @@ def plot_traces(runs_dir, found, out_dir):
         rewards = [r for r in traced if traced[r]]
         if not rewards:
             continue
-        fig, axes = plt.subplots(1, len(rewards), figsize=(3.4 * len(rewards), 3.0), squeeze=False, sharey=True)
-        for ax, reward in zip(axes[0], rewards):
+        columns = min(3, len(rewards))
+        rows = (len(rewards) + columns - 1) // columns
+        fig, axes = plt.subplots(rows, columns, figsize=(3.6 * columns, 2.9 * rows), squeeze=False, sharey=True)
+        for ax in axes.flat[len(rewards):]:
+            ax.set_visible(False)
+        for ax, reward in zip(axes.flat, rewards):
             episodes = traced[reward]
             episode = max(episodes)
             steps, values, progress, success = (np.array(v) for v in episodes[episode])
@@ -146,7 +152,7 @@ def plot_traces(runs_dir, found, out_dir):
                          (" (solved)" if success.any() else ""), fontsize=9)
             ax.set_xlabel("agent step")
             ax.grid(alpha=0.3)
-        axes[0][0].legend(fontsize=7, loc="upper left")
+        axes[0][0].legend(fontsize=7, loc="lower left")
         fig.suptitle(f"{task}: a late training episode of seed {sorted(found[task][rewards[0]])[0]} per reward",
                      fontsize=10)
         fig.tight_layout()
