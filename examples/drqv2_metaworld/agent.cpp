@@ -20,6 +20,21 @@ void soft_update(torch::nn::Module& target, const torch::nn::Module& source, dou
 
 void copy_parameters(torch::nn::Module& target, const torch::nn::Module& source) { soft_update(target, source, 1.0); }
 
+// One named part (a module or an optimiser) of a checkpoint file.
+template <typename Part>
+void write_part(torch::serialize::OutputArchive& file, const char* name, const Part& part) {
+  torch::serialize::OutputArchive archive;
+  part.save(archive);
+  file.write(name, archive);
+}
+
+template <typename Part>
+void read_part(torch::serialize::InputArchive& file, const char* name, Part& part) {
+  torch::serialize::InputArchive archive;
+  file.read(name, archive);
+  part.load(archive);
+}
+
 }  // namespace
 
 struct DrQV2Agent::Impl {
@@ -157,52 +172,32 @@ UpdateMetrics DrQV2Agent::update(const Batch<uint8_t>& batch, int64_t step) { re
 
 void DrQV2Agent::save(const std::string& prefix) const {
   torch::serialize::OutputArchive networks;
-  auto add = [&networks](const char* name, const torch::nn::Module& module) {
-    torch::serialize::OutputArchive archive;
-    module.save(archive);
-    networks.write(name, archive);
-  };
-  if (impl_->encoder) add("encoder", *impl_->encoder);
-  add("actor", *impl_->actor);
-  add("critic", *impl_->critic);
-  add("critic_target", *impl_->critic_target);
+  if (impl_->encoder) write_part(networks, "encoder", *impl_->encoder);
+  write_part(networks, "actor", *impl_->actor);
+  write_part(networks, "critic", *impl_->critic);
+  write_part(networks, "critic_target", *impl_->critic_target);
   networks.save_to(prefix + ".networks.pt");
 
   torch::serialize::OutputArchive optimisers;
-  auto add_optimiser = [&optimisers](const char* name, const torch::optim::Optimizer& optimiser) {
-    torch::serialize::OutputArchive archive;
-    optimiser.save(archive);
-    optimisers.write(name, archive);
-  };
-  if (impl_->encoder_optimiser) add_optimiser("encoder", *impl_->encoder_optimiser);
-  add_optimiser("actor", impl_->actor_optimiser);
-  add_optimiser("critic", impl_->critic_optimiser);
+  if (impl_->encoder_optimiser) write_part(optimisers, "encoder", *impl_->encoder_optimiser);
+  write_part(optimisers, "actor", impl_->actor_optimiser);
+  write_part(optimisers, "critic", impl_->critic_optimiser);
   optimisers.save_to(prefix + ".optimisers.pt");
 }
 
 void DrQV2Agent::load(const std::string& prefix) {
   torch::serialize::InputArchive networks;
   networks.load_from(prefix + ".networks.pt");
-  auto read = [&networks](const char* name, torch::nn::Module& module) {
-    torch::serialize::InputArchive archive;
-    networks.read(name, archive);
-    module.load(archive);
-  };
-  if (impl_->encoder) read("encoder", *impl_->encoder);
-  read("actor", *impl_->actor);
-  read("critic", *impl_->critic);
-  read("critic_target", *impl_->critic_target);
+  if (impl_->encoder) read_part(networks, "encoder", *impl_->encoder);
+  read_part(networks, "actor", *impl_->actor);
+  read_part(networks, "critic", *impl_->critic);
+  read_part(networks, "critic_target", *impl_->critic_target);
 
   torch::serialize::InputArchive optimisers;
   optimisers.load_from(prefix + ".optimisers.pt");
-  auto read_optimiser = [&optimisers](const char* name, torch::optim::Optimizer& optimiser) {
-    torch::serialize::InputArchive archive;
-    optimisers.read(name, archive);
-    optimiser.load(archive);
-  };
-  if (impl_->encoder_optimiser) read_optimiser("encoder", *impl_->encoder_optimiser);
-  read_optimiser("actor", impl_->actor_optimiser);
-  read_optimiser("critic", impl_->critic_optimiser);
+  if (impl_->encoder_optimiser) read_part(optimisers, "encoder", *impl_->encoder_optimiser);
+  read_part(optimisers, "actor", impl_->actor_optimiser);
+  read_part(optimisers, "critic", impl_->critic_optimiser);
 }
 
 int64_t DrQV2Agent::parameter_count() const {
