@@ -173,7 +173,7 @@ struct Trainer::Impl {
       while (updates < due) {
         replay.sample(config.batch_size, rng, batch);
         last_update = agent->update(batch, agent_steps);
-        if (keep_update_history) update_history.push_back(last_update);
+        update_history.push_back(last_update);
         ++updates;
       }
       time.update += ms_since(start);
@@ -395,7 +395,6 @@ struct Trainer::Impl {
   int64_t next_checkpoint = 0;
   TimeBreakdown time;
   UpdateMetrics last_update;
-  bool keep_update_history = true;
   std::vector<EpisodeRecord> episodes;
   std::vector<EvalRecord> evaluations;
   std::vector<TraceRecord> traces;
