@@ -16,6 +16,7 @@ option(RARM_BUILD_CLI "Build the rarm command-line tool" ${PROJECT_IS_TOP_LEVEL}
 option(RARM_BUILD_PYTHON "Build the Python bindings (pybind11, /usr/bin/python3)" ${PROJECT_IS_TOP_LEVEL})
 option(RARM_BUILD_SIM "Build the Meta-World simulation layer (libmujoco, OSMesa)" ${PROJECT_IS_TOP_LEVEL})
 option(RARM_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(RARM_SANITIZE_THREAD "Build with ThreadSanitizer" OFF)
 option(RARM_WERROR "Treat warnings as errors" OFF)
 option(RARM_BUILD_FUZZ "Build the libFuzzer targets (needs clang)" OFF)
 option(RARM_BUILD_RL_EXAMPLES "Build the RL examples (libtorch, SuiteSparse, the simulation layer)" OFF)

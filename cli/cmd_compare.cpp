@@ -30,7 +30,7 @@ int run_compare(const std::vector<std::string>& argv) {
   const std::string heatmap_path = args.require("heatmap");
 
   // The rollout is read first so that a bad rollout fails before the reference's slow calibration.
-  const std::vector<Image> rollout_frames = read_frames(rollout.path);
+  const std::vector<Image> rollout_frames = read_frames(rollout.path, settings.read);
   ThreadPool pool(settings.threads);
   const auto reference = load_reference(settings, pool);
   const std::vector<Step> steps = score_rollout(reference, rollout_frames, rollout, pool, settings.quiet);

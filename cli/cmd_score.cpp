@@ -59,7 +59,7 @@ int run_score(const std::vector<std::string>& argv) {
   const OutputFormat format = output_format(out_path);
 
   // The rollout is read first so that a bad rollout fails before the reference's slow calibration.
-  const std::vector<Image> rollout_frames = read_frames(rollout.path);
+  const std::vector<Image> rollout_frames = read_frames(rollout.path, settings.read);
   ThreadPool pool(settings.threads);
   const auto reference = load_reference(settings, pool);
   const std::vector<Step> steps = score_rollout(reference, rollout_frames, rollout, pool, settings.quiet);

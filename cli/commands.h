@@ -15,5 +15,6 @@ int run_info(const std::vector<std::string>& argv);
 int run_eval(const std::vector<std::string>& argv);
 int run_adapt(const std::vector<std::string>& argv);
 int run_choose_slack(const std::vector<std::string>& argv);
+int run_demo(const std::vector<std::string>& argv);
 
 }  // namespace rarm::cli

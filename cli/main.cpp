@@ -20,6 +20,7 @@ struct Command {
 };
 
 const Command kCommands[] = {
+    {"demo", "reward the bundled success and failure rollouts and plot what each earns", rarm::cli::run_demo},
     {"score", "reward a rollout against a reference demonstration, frame by frame", rarm::cli::run_score},
     {"calibrate", "encode a reference and show its clips' progress labels and gate thresholds",
      rarm::cli::run_calibrate},

@@ -32,6 +32,9 @@ void add_reference_options(ArgParser& parser) {
                     "speed, scores within about 1e-2 of f32); default f32",
                     {"f32", "bf16"});
   parser.add_option("threads", "N", "threads to compute on (default: one per core)");
+  parser.add_flag("accept-damaged-video",
+                  "keep the frames of a video that decodes fewer frames than its container declares (truncated "
+                  "or damaged) instead of refusing it (default off)");
   parser.add_flag("quiet", "no progress bars on stderr");
 }
 
@@ -69,6 +72,7 @@ ReferenceSettings reference_settings(const ParsedArgs& args) {
   settings.model_path = args.get("model");
   settings.precision = precision(args);
   settings.options = reference_options(args);
+  settings.read.accept_damaged = args.has("accept-damaged-video");
   settings.threads = thread_count(args);
   settings.quiet = args.has("quiet");
   return settings;
@@ -112,7 +116,7 @@ std::shared_ptr<const Model> load_model(const std::string& path, Precision preci
 
 std::shared_ptr<const Reference> load_reference(const ReferenceSettings& settings, ThreadPool& pool) {
   const auto model = load_model(settings.model_path, settings.precision);
-  const std::vector<Image> frames = read_frames(settings.path);
+  const std::vector<Image> frames = read_frames(settings.path, settings.read);
   const auto frame_count = static_cast<int64_t>(frames.size());
 
   // The library counts frames encoded (1..N), then clips calibrated (N+1..N+M), against one total N+M.

@@ -31,6 +31,7 @@ struct ReferenceSettings {
   std::string model_path;  ///< empty: Model::default_path()
   Precision precision = Precision::kF32;
   ReferenceOptions options;  ///< without pool and progress callback
+  ReadOptions read;          ///< also for the rollouts
   int threads = 1;
   bool quiet = false;
 };

@@ -1,7 +1,9 @@
 // SPDX-License-Identifier: Apache-2.0
 // read_frames on videos and image folders the test writes itself, and Reference::from_file.
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 
 #include <unistd.h>
 
@@ -83,6 +85,55 @@ TEST(ReadFrames, ErrorsNameThePath) {
   cv::imwrite((mixed / "a.png").string(), bgr_frame(0));
   cv::imwrite((mixed / "b.png").string(), cv::Mat(20, 20, CV_8UC3, cv::Scalar(0)));
   expect_io_error(mixed.string(), "frame 1 is 20×20 but frame 0 is 48×40");
+}
+
+// `frames` frames of a moving square over a gradient that changes each frame, so every frame costs bytes.
+fs::path write_video(const fs::path& path, int fourcc, int frames) {
+  cv::VideoWriter writer(path.string(), fourcc, 10, cv::Size(48, 40));
+  EXPECT_TRUE(writer.isOpened()) << "OpenCV cannot write " << path;
+  for (int t = 0; t < frames; ++t) {
+    cv::Mat frame = bgr_frame(t % 19);
+    for (int x = 0; x < frame.cols; ++x) frame.col(x) += cv::Scalar(0, (x * t) % 50, 0);
+    writer.write(frame);
+  }
+  writer.release();
+  return path;
+}
+
+std::vector<char> file_bytes(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+void write_bytes(const fs::path& path, const std::vector<char>& bytes) {
+  std::ofstream(path, std::ios::binary).write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+}
+
+TEST(ReadFrames, DamagedVideoIsRefusedNamingTheFrameUnlessAccepted) {
+  const fs::path dir = fresh_dir("damaged");
+  const fs::path clean = write_video(dir / "clean.mp4", cv::VideoWriter::fourcc('m', 'p', '4', 'v'), 72);
+  ASSERT_EQ(read_frames(clean.string()).size(), 72u);
+
+  std::vector<char> bytes = file_bytes(clean);  // a quarter of the file zeroed from its middle
+  std::fill(bytes.begin() + bytes.size() / 2, bytes.begin() + bytes.size() * 3 / 4, '\0');
+  const fs::path damaged = dir / "damaged.mp4";
+  write_bytes(damaged, bytes);
+  expect_io_error(damaged.string(), "damaged.mp4: decoding stopped at frame ");
+  expect_io_error(damaged.string(), " of the 72 the container declares");
+  const std::vector<Image> kept = read_frames(damaged.string(), ReadOptions{true});
+  EXPECT_GT(kept.size(), 0u);
+  EXPECT_LT(kept.size(), 72u);
+  const auto model = Model::load(std::string(RARM_TEST_DATA_DIR) + "/tiny_model.safetensors");
+  EXPECT_THROW(Reference::from_file(model, damaged.string()), Error);
+  EXPECT_EQ(Reference::from_file(model, damaged.string(), {}, ReadOptions{true})->frame_count(),
+            static_cast<int>(kept.size()));
+
+  // An AVI cut in half still opens (its index is rebuilt) and stops early.
+  const fs::path avi = write_video(dir / "clip.avi", cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), 72);
+  bytes = file_bytes(avi);
+  bytes.resize(bytes.size() / 2);
+  write_bytes(dir / "cut.avi", bytes);
+  expect_io_error((dir / "cut.avi").string(), "cut.avi: decoding stopped at frame ");
 }
 
 TEST(ReadFrames, ReferenceFromFolderEqualsFromFrames) {

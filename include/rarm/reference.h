@@ -15,6 +15,7 @@
 #include "rarm/frame.h"
 #include "rarm/model.h"
 #include "rarm/thread_pool.h"
+#include "rarm/video.h"
 #include "rarm/view_align.h"
 
 namespace rarm {
@@ -60,7 +61,8 @@ class Reference {
   /// Reads a video file or a folder of images (see `read_frames`) and encodes it.
   static std::shared_ptr<const Reference> from_file(std::shared_ptr<const Model> model,
                                                     const std::string& path,
-                                                    const ReferenceOptions& options = {});
+                                                    const ReferenceOptions& options = {},
+                                                    const ReadOptions& read = {});
 
   ~Reference();
   Reference(const Reference&) = delete;

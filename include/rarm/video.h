@@ -19,10 +19,18 @@ struct Image {
   FrameView view() const { return FrameView{rgb.data(), width, height, 0, PixelFormat::kRGB}; }
 };
 
+struct ReadOptions {
+  /// Keep the frames decoded before a video's stream ends early (fewer frames decode than its container
+  /// declares: a truncated or damaged file) instead of failing.
+  bool accept_damaged = false;
+};
+
 /// All frames of a video file (anything OpenCV's VideoCapture opens) or of a folder of images (.png,
 /// .jpg, .jpeg, .bmp, .ppm, sorted by file name). Throws rarm::Error(kIo) naming the path if it cannot be
-/// read or holds no frame; frames of differing sizes are an error naming the frame.
-std::vector<Image> read_frames(const std::string& path);
+/// read or holds no frame, and naming the frame where decoding stopped if a video decodes fewer frames
+/// than its container declares (unless `options.accept_damaged`); frames of differing sizes are an error
+/// naming the frame.
+std::vector<Image> read_frames(const std::string& path, const ReadOptions& options = {});
 
 /// Views of `images`, valid while `images` lives.
 std::vector<FrameView> views_of(const std::vector<Image>& images);

@@ -60,11 +60,11 @@ std::shared_ptr<Reference> mutable_ptr(std::shared_ptr<const Reference> referenc
 }
 
 // Every frame of a video or image folder as one (N, H, W, 3) RGB array.
-py::array_t<uint8_t> read_frames_array(const std::filesystem::path& path) {
+py::array_t<uint8_t> read_frames_array(const std::filesystem::path& path, bool accept_damaged) {
   std::vector<Image> images;
   {
     py::gil_scoped_release release;
-    images = read_frames(path.string());
+    images = read_frames(path.string(), ReadOptions{accept_damaged});
   }
   const Image& first = images.front();
   py::array_t<uint8_t> frames({static_cast<py::ssize_t>(images.size()),
@@ -89,9 +89,11 @@ constexpr const char* kOptionsDoc =
 }  // namespace
 
 void bind_reference(py::module_& module) {
-  module.def("read_frames", &read_frames_array, py::arg("path"),
+  module.def("read_frames", &read_frames_array, py::arg("path"), py::kw_only(),
+             py::arg("accept_damaged") = false,
              "Every frame of a video file or a folder of images (.png, .jpg, .jpeg, .bmp, .ppm, sorted by "
-             "name) as one uint8 (N, H, W, 3) RGB array.");
+             "name) as one uint8 (N, H, W, 3) RGB array. A video that decodes fewer frames than its container "
+             "declares (truncated or damaged) raises IOError naming the frame, unless accept_damaged=True.");
 
   py::class_<Reference, std::shared_ptr<Reference>>(
       module, "Reference",
@@ -121,17 +123,20 @@ void bind_reference(py::module_& module) {
           "from_file",
           [](const std::filesystem::path& path, const std::shared_ptr<Model>& model, int frame_stride,
              int window_step, std::optional<double> slack, const std::optional<std::string>& slack_unit,
-             bool focus, int threads, const py::object& progress) {
+             bool focus, int threads, const py::object& progress, bool accept_damaged) {
             const ReferenceOptions options =
                 reference_options(frame_stride, window_step, slack, slack_unit, focus, threads, progress);
             std::shared_ptr<const Model> chosen = model_or_default(model);
             py::gil_scoped_release release;
-            return mutable_ptr(Reference::from_file(std::move(chosen), path.string(), options));
+            return mutable_ptr(
+                Reference::from_file(std::move(chosen), path.string(), options, ReadOptions{accept_damaged}));
           },
           py::arg("path"), py::arg("model") = nullptr, py::kw_only(), py::arg("frame_stride") = 0,
           py::arg("window_step") = 1, py::arg("slack") = std::nullopt, py::arg("slack_unit") = std::nullopt,
           py::arg("focus") = false, py::arg("threads") = 1, py::arg("progress") = py::none(),
-          (std::string("Reads a video file or a folder of images (see read_frames) and encodes it. ") +
+          py::arg("accept_damaged") = false,
+          (std::string("Reads a video file or a folder of images (see read_frames; accept_damaged as there) "
+                       "and encodes it. ") +
            kOptionsDoc).c_str())
       .def_property_readonly("model",
                              [](const Reference& r) { return std::const_pointer_cast<Model>(r.model_ptr()); })

@@ -62,23 +62,30 @@ std::vector<Image> read_folder(const fs::path& folder) {
   return frames;
 }
 
-std::vector<Image> read_video(const std::string& path) {
+std::vector<Image> read_video(const std::string& path, const ReadOptions& options) {
   cv::VideoCapture capture(path);
   RARM_CHECK(capture.isOpened(), ErrorCode::kIo, path, ": cannot open video");
+  // The decoder stops at the first frame it cannot decode without saying so; a count the container
+  // declares (0 when it declares none) is what tells a damaged stream from a short one.
+  const double declared = capture.get(cv::CAP_PROP_FRAME_COUNT);
   std::vector<Image> frames;
   for (cv::Mat decoded; capture.read(decoded);) append_rgb(decoded, path, frames);
   RARM_CHECK(!frames.empty(), ErrorCode::kIo, path, ": video holds no frames");
+  RARM_CHECK(options.accept_damaged || !(declared > 0) || static_cast<double>(frames.size()) >= declared,
+             ErrorCode::kIo, path, ": decoding stopped at frame ", frames.size(), " of the ",
+             static_cast<int64_t>(declared),
+             " the container declares (truncated or damaged stream; accept_damaged keeps the frames before it)");
   return frames;
 }
 
 }  // namespace
 
-std::vector<Image> read_frames(const std::string& path) {
+std::vector<Image> read_frames(const std::string& path, const ReadOptions& options) {
   std::error_code ec;
   const fs::file_status status = fs::status(path, ec);
   RARM_CHECK(!ec && fs::exists(status), ErrorCode::kIo, path, ": no such file or folder");
   try {
-    return fs::is_directory(status) ? read_folder(path) : read_video(path);
+    return fs::is_directory(status) ? read_folder(path) : read_video(path, options);
   } catch (const cv::Exception& e) {
     fail(ErrorCode::kIo, path, ": OpenCV cannot read it: ", e.what());
   } catch (const fs::filesystem_error& e) {

@@ -110,8 +110,9 @@ std::shared_ptr<const Reference> Reference::from_frames(std::shared_ptr<const Mo
 
 std::shared_ptr<const Reference> Reference::from_file(std::shared_ptr<const Model> model,
                                                       const std::string& path,
-                                                      const ReferenceOptions& options) {
-  const std::vector<Image> images = read_frames(path);
+                                                      const ReferenceOptions& options,
+                                                      const ReadOptions& read) {
+  const std::vector<Image> images = read_frames(path, read);
   try {
     return from_frames(std::move(model), views_of(images), options);
   } catch (const Error& e) {

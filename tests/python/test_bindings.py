@@ -725,3 +725,21 @@ def test_push_batch_errors_change_no_session(reference, rollout):
     with pytest.raises(rarm.Error, match="more than once"):
         rarm.RewardSession.push_batch([sessions[0], sessions[0]], rollout[:2])
     assert [s.frames_seen for s in sessions] == [1, 1, 1]
+
+
+def test_read_frames_refuses_a_cut_video_unless_accepted(model, demo, tmp_path):
+    path = tmp_path / "demo.avi"
+    writer = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*"MJPG"), 10, (W, H))
+    for frame in np.concatenate([demo, demo[::-1], demo]):
+        writer.write(cv2.cvtColor(frame, cv2.COLOR_RGB2BGR))
+    writer.release()
+    cut = tmp_path / "cut.avi"
+    cut.write_bytes(path.read_bytes()[: path.stat().st_size // 2])
+    with pytest.raises(rarm.Error, match="cut.avi: decoding stopped at frame") as error:
+        rarm.read_frames(cut)
+    assert error.value.code == "io"
+    with pytest.raises(rarm.Error, match="decoding stopped"):
+        rarm.Reference.from_file(cut, model)
+    kept = rarm.read_frames(cut, accept_damaged=True)
+    assert 0 < len(kept) < 3 * len(demo)
+    assert rarm.Reference.from_file(cut, model, accept_damaged=True).frame_count == len(kept)

@@ -85,7 +85,7 @@ def progress_increases(progress):
 def test_version_and_help():
     assert re.fullmatch(r"rarm \d+\.\d+\.\d+\n", run("--version").stdout)
     top = run("--help").stdout
-    for command in ("score", "calibrate", "compare", "eval", "adapt", "info"):
+    for command in ("demo", "score", "calibrate", "compare", "eval", "adapt", "info"):
         assert command in top
         assert "--help" in run(command, "--help").stdout
     assert "--score-every K" in run("score", "--help").stdout
@@ -391,6 +391,45 @@ def test_info_lists_config_and_every_tensor():
             listed[match[1]] = (match[2], [int(d) for d in match[3].split(", ") if d])
     assert listed == {name: (entry["dtype"], entry["shape"]) for name, entry in header.items()}
     assert re.search(r"^parameters\s+\d+$", stdout, re.M)
+
+
+def demo_rewards(stdout):
+    """{outcome: [reward, ...]} from the rows of `rarm demo`'s table."""
+    rewards = {"success": [], "failure": []}
+    for line in stdout.splitlines():
+        fields = line.split()
+        if len(fields) == 7 and fields[1] in rewards:
+            rewards[fields[1]].append(float(fields[2]))
+    return rewards
+
+
+def test_demo_pays_the_bundled_success_more_than_the_failure(tmp_path):
+    """The README's first command: the shipped model on the bundled drawer-open episodes."""
+    plot = tmp_path / "demo.png"
+    result = run("demo", "--plot", plot, "--quiet")
+    rewards = demo_rewards(result.stdout)
+    assert len(rewards["success"]) == 1 and len(rewards["failure"]) == 1, result.stdout
+    assert rewards["success"][0] >= 2 * rewards["failure"][0] > 0, result.stdout
+    assert "the successes earn 3.00 times what the failures earn" in result.stdout
+    assert cv2.imread(str(plot)) is not None
+
+
+def test_demo_on_a_manifest_of_its_own(videos, tmp_path):
+    (tmp_path / "manifest.json").write_text(json.dumps({"episodes": [
+        {"task": "slide", "role": "reference", "video": str(videos["reference"])},
+        {"task": "slide", "role": "success", "video": str(videos["rollout"])},
+        {"task": "slide", "role": "failure", "video": str(videos["reference"])}]}))
+    result = run("demo", "--data", tmp_path, "--model", MODEL, "--mode", "delta", "--plot", tmp_path / "d.png",
+                 "--quiet")
+    assert "slide: delta reward against reference.mp4" in result.stdout
+    rewards = demo_rewards(result.stdout)
+    for outcome, rollout in (("success", videos["rollout"]), ("failure", videos["reference"])):
+        score = run("score", "--reference", videos["reference"], "--rollout", rollout, "--model", MODEL,
+                    "--mode", "delta", "--quiet").stdout
+        total = float(re.search(r"total reward (\S+),", score).group(1))
+        assert rewards[outcome] == [pytest.approx(total, abs=1e-3)], (result.stdout, score)
+    (tmp_path / "manifest.json").write_text(json.dumps({"episodes": []}))
+    assert "holds 0 tasks" in run("demo", "--data", tmp_path, "--model", MODEL, expect=2).stderr
 
 
 def test_missing_reference_names_the_file(videos, tmp_path):
