@@ -100,7 +100,7 @@ nlohmann::json measure_rarm(const std::string& path, const LatencyPlan& plan) {
     for (const Mat& e : earlier) clip.push_back(&e);
     clip.push_back(&pooled);
     out["step_ms"][std::to_string(M)] = median_ms(plan.runs, [&] {
-      m.encoder.encode_pooled(&batch[0], 1, &pooled, pool);
+      m.encoder->encode_pooled(&batch[0], 1, &pooled, pool);
       m.clip_encoder.encode(clip, pool, clip_tokens);
       m.comparator.query(clip_tokens, pool, query);
       m.comparator.score_all(query, refs, pool, row, pair_scratch);

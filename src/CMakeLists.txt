@@ -42,6 +42,7 @@ add_library(rarm
   model/rope.cpp
   model/layers.cpp
   model/vit_encoder.cpp
+  model/frame_encoder.cpp
   model/pooling.cpp
   model/clip_encoder.cpp
   model/comparator.cpp

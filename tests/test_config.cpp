@@ -39,6 +39,17 @@ TEST(ModelConfig, RoundTripsThroughJson) {
   EXPECT_EQ(ModelConfig::from_json(c.to_json()).gate_slack_unit, SlackUnit::kStep);
 }
 
+TEST(ModelConfig, FrameEncoderIsOptionalAndChecked) {
+  auto j = valid_json();
+  EXPECT_EQ(j["frame_encoder"], "dinov3_vit");
+  j.erase("frame_encoder");  // checkpoints from before the key
+  EXPECT_EQ(ModelConfig::from_json(j.dump()).frame_encoder, "dinov3_vit");
+  j["frame_encoder"] = "resnet18";
+  expect_rejected(j, "'frame_encoder' names \"resnet18\", an architecture this build has no encoder for");
+  j["frame_encoder"] = 3;
+  expect_rejected(j, "'frame_encoder' must be a string");
+}
+
 TEST(ModelConfig, RejectsMalformedJson) {
   try {
     ModelConfig::from_json("{\"image_size\": ");

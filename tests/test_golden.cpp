@@ -11,6 +11,7 @@
 #include <gtest/gtest.h>
 
 #include "model/model_impl.h"
+#include "model/vit_encoder.h"
 #include "model/pooling.h"
 #include "model/preprocess.h"
 #include "rarm/model.h"
@@ -97,16 +98,17 @@ TEST_P(GoldenTest, EncoderStages) {
   const Mat pixels = golden_->tensor("pixels");
   const Mat embed = golden_->tensor("encoder.embed"), layer0 = golden_->tensor("encoder.layer0");
   const Mat out = golden_->tensor("encoder.out");
+  const auto& encoder = dynamic_cast<const VitEncoder&>(*impl().encoder);
   for (int i = 0; i < golden_->count("encoder.embed"); ++i) {
     const float* px = pixels.data() + static_cast<size_t>(i) * 3 * S * S;
     const std::string frame_name = " of frame " + std::to_string(i);
-    EXPECT_TRUE(matches_golden(impl().encoder.embed(px, pool_), embed.middleRows(i * tokens, tokens),
+    EXPECT_TRUE(matches_golden(encoder.embed(px, pool_), embed.middleRows(i * tokens, tokens),
                                "encoder.embed" + frame_name));
     Mat x = embed.middleRows(i * tokens, tokens);
-    impl().encoder.run_block(0, x, pool_);
+    encoder.run_block(0, x, pool_);
     EXPECT_TRUE(matches_golden(x, layer0.middleRows(i * tokens, tokens), "encoder.layer0" + frame_name));
     const int hw = config().patch_count();
-    EXPECT_TRUE(matches_golden(impl().encoder.encode(px, pool_), out.middleRows(i * hw, hw),
+    EXPECT_TRUE(matches_golden(encoder.encode(px, pool_), out.middleRows(i * hw, hw),
                                "encoder.out" + frame_name));
   }
 }

@@ -139,6 +139,15 @@ TEST(Weights, ConfigThatDisagreesWithTheTensorsIsCaught) {
                     {"missing tensor 'encoder.layer.2."});
 }
 
+TEST(Weights, AnUnknownFrameEncoderIsRefusedNamingIt) {
+  Checkpoint c = Checkpoint::tiny();
+  ModelConfig config = ModelConfig::from_json(c.metadata["rarm.config"]);
+  config.frame_encoder = "resnet18";
+  c.metadata["rarm.config"] = config.to_json();
+  expect_load_error(c.write("resnet.safetensors"), ErrorCode::kConfig,
+                    {"resnet.safetensors", "'frame_encoder' names \"resnet18\"", "it has \"dinov3_vit\""});
+}
+
 TEST(Weights, MaskTokenIsOptional) {
   Checkpoint c = Checkpoint::tiny();
   c.erase("encoder.embeddings.mask_token");

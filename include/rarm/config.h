@@ -24,6 +24,9 @@ SlackUnit parse_slack_unit(const std::string& name);
 /// The model's sizes and constants. Plain data; `from_json` range-checks every field.
 struct ModelConfig {
   int format_version = 1;
+  /// The frame encoder's architecture; a checkpoint without the key has the default. A name this build has
+  /// no encoder for is refused at load, naming it.
+  std::string frame_encoder = "dinov3_vit";
   int image_size = 128;  ///< S: frames are resized to S×S
   int patch_size = 16;   ///< P
   std::array<float, 3> image_mean{0.485f, 0.456f, 0.406f};  ///< RGB

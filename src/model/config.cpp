@@ -1,4 +1,5 @@
 // SPDX-License-Identifier: Apache-2.0
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <cstdlib>
@@ -8,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "kernels/kernel_set.h"
+#include "model/frame_encoder.h"
 #include "rarm/config.h"
 #include "util/check.h"
 
@@ -69,7 +71,7 @@ constexpr const char* kChannelNames[3] = {"red", "green", "blue"};
 
 const std::set<std::string>& known_keys() {
   static const std::set<std::string> keys = {
-      "format_version", "image_size", "patch_size", "image_mean", "image_std", "encoder_dim",
+      "format_version", "frame_encoder", "image_size", "patch_size", "image_mean", "image_std", "encoder_dim",
       "encoder_layers", "encoder_heads", "encoder_registers", "encoder_mlp_dim", "encoder_rope_base",
       "encoder_rope_bf16_periods", "layer_norm_eps", "lora_rank", "lora_alpha", "pool_grid",
       "clip_length", "frame_stride", "temporal_dim", "temporal_heads", "temporal_mlp_dim",
@@ -116,6 +118,10 @@ ModelConfig ModelConfig::from_json(const std::string& text) {
   }
   ModelConfig c;
   c.format_version = get_int(j, "format_version", 1, 1);
+  if (j.contains("frame_encoder")) {  // optional: checkpoints from before the key are all "dinov3_vit"
+    need(j["frame_encoder"].is_string(), "frame_encoder", "must be a string");
+    c.frame_encoder = j["frame_encoder"].get<std::string>();
+  }
   c.image_size = get_int(j, "image_size", 16, 4096);
   c.patch_size = get_int(j, "patch_size", 1, 64);
   c.image_mean = get_rgb(j, "image_mean");
@@ -154,6 +160,12 @@ ModelConfig ModelConfig::from_json(const std::string& text) {
 }
 
 void ModelConfig::validate() const {
+  const std::vector<std::string>& encoders = frame_encoder_names();
+  if (std::find(encoders.begin(), encoders.end(), frame_encoder) == encoders.end()) {
+    std::string known;
+    for (const std::string& name : encoders) known += (known.empty() ? "\"" : ", \"") + name + "\"";
+    need(false, "frame_encoder", str_cat("names \"", frame_encoder, "\", an architecture this build has no encoder for (it has ", known, ")"));
+  }
   need(image_size % patch_size == 0, "image_size",
        str_cat("must be a multiple of patch_size ", patch_size, ", got ", image_size));
   for (int ch = 0; ch < 3; ++ch) {
@@ -195,6 +207,7 @@ void ModelConfig::validate() const {
 
 std::string ModelConfig::to_json() const {
   Json j = {{"format_version", format_version},
+            {"frame_encoder", frame_encoder},
             {"image_size", image_size},
             {"patch_size", patch_size},
             {"image_mean", shortest_decimals(image_mean)},

@@ -30,7 +30,7 @@ std::vector<Mat> ModelImpl::encode_frames(const std::vector<FrameView>& frames, 
 std::vector<Mat> ModelImpl::encode_preprocessed(const std::vector<const float*>& pixels,
                                                 ThreadPool& pool) const {
   std::vector<Mat> pooled(pixels.size());
-  encoder.encode_pooled(pixels.data(), static_cast<int>(pixels.size()), pooled.data(), pool);
+  encoder->encode_pooled(pixels.data(), static_cast<int>(pixels.size()), pooled.data(), pool);
   return pooled;
 }
 

@@ -8,7 +8,7 @@
 
 #include "model/clip_encoder.h"
 #include "model/comparator.h"
-#include "model/vit_encoder.h"
+#include "model/frame_encoder.h"
 #include "model/weights.h"
 #include "rarm/model.h"
 
@@ -20,7 +20,7 @@ struct ModelImpl {
       : path(std::move(file_path)),
         config(std::move(model_config)),
         weights(std::move(model_weights)),
-        encoder(config, weights.encoder),
+        encoder(make_frame_encoder(config, weights)),
         clip_encoder(config, weights.temporal),
         comparator(config, weights.comparator) {}
   ModelImpl(const ModelImpl&) = delete;
@@ -29,7 +29,7 @@ struct ModelImpl {
   std::string path;
   ModelConfig config;
   ModelWeights weights;
-  VitEncoder encoder;
+  std::unique_ptr<const FrameEncoder> encoder;  ///< the one `config.frame_encoder` names
   ClipEncoder clip_encoder;
   Comparator comparator;
   Precision precision = Precision::kF32;

@@ -1,17 +1,18 @@
 // SPDX-License-Identifier: Apache-2.0
-// The frame encoder: DINOv3's ViT forward pass (model.md §2.2, ../shared/design/dinov3.md §1).
+// The frame encoder: DINOv3's ViT forward pass (docs/design.md).
 #pragma once
 
 #include <vector>
 
+#include "model/frame_encoder.h"
 #include "model/layers.h"
 #include "model/weights.h"
 
 namespace rarm {
 
-/// Immutable after construction; every method is const and safe to call from many threads at once
-/// (each call with its own ThreadPool).
-class VitEncoder {
+/// The "dinov3_vit" frame encoder. Immutable after construction; every method is const and safe to call from
+/// many threads at once (each call with its own ThreadPool).
+class VitEncoder final : public FrameEncoder {
  public:
   VitEncoder(const ModelConfig& config, const EncoderWeights& weights);
 
@@ -29,9 +30,8 @@ class VitEncoder {
   /// Several frames at once: the blocks run on all their tokens together (larger GEMMs, more parallel
   /// work); each frame's result is bit-identical to `encode` of that frame alone.
   std::vector<Mat> encode_batch(const std::vector<const float*>& pixels, ThreadPool& pool) const;
-  /// The encoder and the spatial pooling (model.md §2.3) of `frames` frames as one batch: pooled[f] becomes
-  /// [G², D]. Allocates nothing once `pooled` and this thread's scratch have the sizes of an earlier call.
-  void encode_pooled(const float* const* pixels, int frames, Mat* pooled, ThreadPool& pool) const;
+  /// The encoder and the spatial pooling (docs/design.md) of `frames` frames as one batch.
+  void encode_pooled(const float* const* pixels, int frames, Mat* pooled, ThreadPool& pool) const override;
 
  private:
   const ModelConfig& config_;

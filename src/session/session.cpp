@@ -105,7 +105,7 @@ struct RewardSession::State {
   void encode(const FrameView& frame) {
     preprocess_frame(frame, config(), pixels.data());
     const float* input = pixels.data();
-    ref().model_impl().encoder.encode_pooled(&input, 1, &encoded, pool());
+    ref().model_impl().encoder->encode_pooled(&input, 1, &encoded, pool());
   }
 
   // Scores frame t (pooled = its tokens, null when not needed; blank: whether it is a blank frame) and

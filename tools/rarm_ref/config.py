@@ -9,6 +9,7 @@ import math
 FORMAT_VERSION = 1
 IMAGENET_MEAN = (0.485, 0.456, 0.406)
 IMAGENET_STD = (0.229, 0.224, 0.225)
+FRAME_ENCODERS = ("dinov3_vit",)  # the architectures the runtime and this reference implement
 
 
 @dataclasses.dataclass
@@ -39,6 +40,7 @@ class ModelConfig:
     gate_slack: float = 0.5
     gate_slack_unit: str = "score"
     format_version: int = FORMAT_VERSION
+    frame_encoder: str = FRAME_ENCODERS[0]
 
     @property
     def grid(self) -> int:
@@ -53,6 +55,8 @@ class ModelConfig:
             if not cond:
                 raise ValueError(f"rarm.config: {what}")
         need(self.format_version == FORMAT_VERSION, f"format_version must be {FORMAT_VERSION}")
+        need(self.frame_encoder in FRAME_ENCODERS,
+             f"frame_encoder {self.frame_encoder!r} is not an architecture this reference has {FRAME_ENCODERS}")
         need(1 <= self.patch_size <= 64, "patch_size out of range")
         need(16 <= self.image_size <= 4096 and self.image_size % self.patch_size == 0,
              "image_size must be 16..4096 and a multiple of patch_size")
@@ -83,7 +87,7 @@ class ModelConfig:
         unknown = set(d) - known
         if unknown:
             raise ValueError(f"rarm.config: unknown keys {sorted(unknown)}")
-        missing = known - set(d)
+        missing = known - set(d) - {"frame_encoder"}  # optional: older checkpoints are all dinov3_vit
         if missing:
             raise ValueError(f"rarm.config: missing keys {sorted(missing)}")
         d["image_mean"] = tuple(d["image_mean"])
