@@ -102,6 +102,14 @@ void bind_step(py::module_& module) {
       .def("__repr__", &step_repr);
 }
 
+// A pool of `threads` threads kept for the calling thread, so that a vector env's step loop does not start
+// and join threads on every call; one per calling thread, since a pool serves one caller at a time.
+ThreadPool& batch_pool(int threads) {
+  thread_local std::unique_ptr<ThreadPool> pool;
+  if (!pool || pool->size() != threads) pool = std::make_unique<ThreadPool>(threads);
+  return *pool;
+}
+
 std::vector<Step> push_batch(const std::vector<PySession*>& sessions, const py::object& frames,
                              bool bgr, int threads) {
   if (std::set<PySession*>(sessions.begin(), sessions.end()).size() != sessions.size()) {
@@ -116,8 +124,7 @@ std::vector<Step> push_batch(const std::vector<PySession*>& sessions, const py::
   std::vector<RewardSession*> targets;
   for (PySession* s : sessions) targets.push_back(&s->session);
   py::gil_scoped_release release;
-  ThreadPool pool(threads);
-  return RewardSession::push_batch(targets, borrowed.views, pool);
+  return RewardSession::push_batch(targets, borrowed.views, batch_pool(threads));
 }
 
 }  // namespace

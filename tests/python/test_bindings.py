@@ -715,6 +715,20 @@ def test_push_batch_equals_individual_pushes(reference, rollout):
         assert_same_steps(got, want)
 
 
+def test_push_batch_keeps_its_threads_between_calls(reference, rollout):
+    """A vector env calls push_batch every step: its pool is kept, not started and joined each time."""
+    def threads():
+        return len(os.listdir("/proc/self/task"))
+    sessions = [rarm.RewardSession(reference) for _ in range(2)]
+    rarm.RewardSession.push_batch(sessions, rollout[:2], threads=3)
+    kept = threads()
+    for t in range(1, 6):
+        rarm.RewardSession.push_batch(sessions, rollout[t:t + 2], threads=3)
+        assert threads() == kept
+    rarm.RewardSession.push_batch(sessions, rollout[6:8], threads=2)  # another size: the pool is replaced
+    assert threads() == kept - 1
+
+
 def test_push_batch_errors_change_no_session(reference, rollout):
     sessions = [rarm.RewardSession(reference) for _ in range(3)]
     rarm.RewardSession.push_batch(sessions, rollout[:3])
