@@ -46,9 +46,16 @@ PixelFeature pixel_feature(const Image& frame) {
                     std::to_string(frame.width) + "×" + std::to_string(frame.height) + " with " +
                     std::to_string(frame.rgb.size()) + " bytes");
   }
-  const cv::Mat image(frame.height, frame.width, CV_8UC3, const_cast<uint8_t*>(frame.rgb.data()));
+  return pixel_feature(frame.view());
+}
+
+PixelFeature pixel_feature(const FrameView& frame) {
+  validate_frame(frame);
+  const size_t stride = frame.row_stride ? frame.row_stride : static_cast<size_t>(frame.width) * 3;
+  const cv::Mat image(frame.height, frame.width, CV_8UC3, const_cast<uint8_t*>(frame.data), stride);
   cv::Mat small;
   cv::resize(image, small, cv::Size(kPixelFeatureSide, kPixelFeatureSide), 0, 0, cv::INTER_AREA);
+  if (frame.format == PixelFormat::kBGR) cv::cvtColor(small, small, cv::COLOR_BGR2RGB);
   PixelFeature feature(small.data, small.data + small.total() * small.elemSize());
   const double sum = std::accumulate(feature.begin(), feature.end(), 0.0);
   const auto mean = static_cast<float>(sum / static_cast<double>(feature.size()));

@@ -19,6 +19,8 @@ using PixelFeature = std::vector<float>;
 /// The frame shrunk with cv::resize (INTER_AREA), as a PixelFeature. Throws rarm::Error(kArgument) for an
 /// empty frame or one whose pixel buffer does not hold width × height × 3 bytes.
 PixelFeature pixel_feature(const Image& frame);
+/// The same of a frame view (RGB or BGR, any row stride; validate_frame's rules).
+PixelFeature pixel_feature(const FrameView& frame);
 
 /// One clip: its frames' features, oldest first, and the differences of consecutive ones, each scaled to
 /// unit norm, or zero where the frames barely change (a still pair is no motion, not amplified noise).

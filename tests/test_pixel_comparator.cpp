@@ -20,6 +20,7 @@
 #include "pixel_features.h"
 #include "rarm/error.h"
 #include "rarm/model.h"
+#include "rarm/session.h"
 
 namespace rarm::eval {
 namespace {
@@ -195,6 +196,70 @@ TEST(PixelComparator, BadInputIsRejected) {
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("rollout frame 7"), std::string::npos) << e.what();
   }
+}
+
+// A RewardSession driven by the pixel comparator through its ScoreSource.
+TEST(PixelScoreSource, DrivesASessionWithTheRowsItsClipsScore) {
+  const std::vector<Image> video = moving_square(), rollout = video;  // the demonstration replayed
+  const auto source = pixel_score_source(video, clip_shape());
+  const int M = kFrames - kSpan;
+  ASSERT_EQ(source->calibration().thresholds.size(), static_cast<size_t>(M));
+  SessionOptions options;
+  options.keep_scores = true;
+  RewardSession session(source, options);
+  int increases = 0;
+  float total = 0, previous = 0;
+  for (int t = 0; t < kFrames; ++t) {
+    SCOPED_TRACE("frame " + std::to_string(t));
+    const Step step = session.push(rollout[t].view());
+    ASSERT_EQ(step.scored, t >= kSpan);
+    total += step.reward;
+    increases += step.progress > previous;
+    previous = step.progress;
+    if (!step.scored) continue;
+    const PixelClip query = clip_of(rollout, {t - 4, t - 2, t});
+    ASSERT_EQ(step.scores.size(), static_cast<size_t>(M));
+    for (int j = 0; j < M; j += 5) {
+      EXPECT_NEAR(step.scores[j], pixel_score(query, clip_of(video, {j, j + 2, j + 4})).total(), 1e-5);
+    }
+    EXPECT_EQ(step.matched_clip, std::max_element(step.scores.begin(), step.scores.end()) - step.scores.begin());
+    EXPECT_EQ(step.confident, step.match_score >= source->calibration().thresholds[step.matched_clip]);
+  }
+  EXPECT_EQ(total, static_cast<float>(increases));
+  EXPECT_EQ(session.progress(), 1.0f);
+  EXPECT_GT(increases, M / 2);
+  session.reset();
+  EXPECT_EQ(session.progress(), 0.0f);
+  EXPECT_EQ(session.push(rollout[0].view()).frame_index, 0);
+}
+
+TEST(PixelScoreSource, BlankFramesEarnNothingAndModelOnlyCallsAreRefused) {
+  const std::vector<Image> video = moving_square();
+  const auto source = pixel_score_source(video, clip_shape());
+  Image white = video[0];
+  std::fill(white.rgb.begin(), white.rgb.end(), uint8_t{255});
+  for (RewardMode mode : {RewardMode::kBinary, RewardMode::kUngated, RewardMode::kSimilarity}) {
+    SessionOptions options;
+    options.mode = mode;
+    RewardSession session(source, options);
+    for (int t = 0; t < kFrames; ++t) {
+      const Step step = session.push(white.view());
+      EXPECT_EQ(step.reward, 0.0f);
+      EXPECT_FALSE(step.confident);
+      EXPECT_EQ(step.blank, step.scored);
+    }
+    EXPECT_EQ(session.progress(), 0.0f);
+  }
+  RewardSession session(source);
+  EXPECT_THROW(session.push_encoded(std::vector<float>(16)), Error);
+  ThreadPool pool(1);
+  EXPECT_THROW(RewardSession::push_batch({&session}, {video[0].view()}, pool), Error);
+  EXPECT_EQ(session.frames_seen(), 0);
+  SessionOptions aligned;
+  aligned.align_view = true;
+  EXPECT_THROW(RewardSession(source, aligned), Error);
+  EXPECT_THROW(RewardSession(std::shared_ptr<const ScoreSource>()), Error);
+  EXPECT_THROW(pixel_score_source({video.begin(), video.begin() + kSpan}, clip_shape()), Error);
 }
 
 // `video` as a folder of PNG files, which read_frames reads back in order.

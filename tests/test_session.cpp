@@ -13,6 +13,7 @@
 #include "rarm/error.h"
 #include "rarm/progress_gate.h"
 #include "rarm/reference.h"
+#include "rarm/score_source.h"
 #include "rarm/session.h"
 #include "rarm/video.h"
 
@@ -655,7 +656,7 @@ TEST_F(SessionTest, BadOptionsAreRejected) {
   SessionOptions options;
   options.score_every = 0;
   EXPECT_THROW(RewardSession(reference_, options), Error);
-  EXPECT_THROW(RewardSession(nullptr), Error);
+  EXPECT_THROW(RewardSession(std::shared_ptr<const Reference>()), Error);
   ReferenceOptions ref_options;
   ref_options.window_step = 0;
   EXPECT_THROW(Reference::from_frames(model_, views(reference_frames_), ref_options), Error);
@@ -665,6 +666,81 @@ TEST_F(SessionTest, BadOptionsAreRejected) {
   options.score_every = 1;
   options.track_pace = -1;
   EXPECT_THROW(RewardSession(reference_, options), Error);
+}
+
+
+// A hand-made ScoreSource: a frame is its mean level, a clip its last frame's, and the score of reference clip j
+// minus the distance between the two levels. Reference clip j has level 10·j; the gate allows 4 levels.
+class LevelSource final : public ScoreSource {
+ public:
+  explicit LevelSource(int clips) {
+    std::vector<float> self_scores;
+    for (int i = 0; i < clips; ++i) {
+      for (int j = 0; j < clips; ++j) self_scores.push_back(-10.0f * static_cast<float>(std::abs(i - j)));
+    }
+    calibration_ = calibrate_gate(self_scores, clips, 4.0, SlackUnit::kScore);
+  }
+  int clip_length() const override { return 2; }
+  int frame_stride() const override { return 1; }
+  int window_step() const override { return 1; }
+  const GateCalibration& calibration() const override { return calibration_; }
+  std::vector<float> encode(const FrameView& frame) const override {
+    double sum = 0;
+    for (int i = 0; i < frame.width * frame.height * 3; ++i) sum += frame.data[i];
+    return {static_cast<float>(sum / (frame.width * frame.height * 3))};
+  }
+  void score(const std::vector<const std::vector<float>*>& clip, std::vector<float>& row) const override {
+    row.clear();
+    for (size_t j = 0; j < calibration_.thresholds.size(); ++j) {
+      row.push_back(-std::abs(clip.back()->front() - 10.0f * static_cast<float>(j)));
+    }
+  }
+
+ private:
+  GateCalibration calibration_;
+};
+
+// A 4×4 frame of mean level `level`: half its pixels 20 below, half 20 above, so it is not blank.
+std::vector<uint8_t> level_frame(int level) {
+  std::vector<uint8_t> pixels(4 * 4 * 3);
+  for (size_t i = 0; i < pixels.size(); ++i) pixels[i] = static_cast<uint8_t>(level + ((i / 3) % 2 ? 20 : -20));
+  return pixels;
+}
+
+std::vector<Step> push_levels(RewardSession& session, const std::vector<int>& levels) {
+  std::vector<Step> steps;
+  for (int level : levels) {
+    const std::vector<uint8_t> frame = level_frame(level);
+    steps.push_back(session.push(FrameView{frame.data(), 4, 4, 0, PixelFormat::kRGB}));
+  }
+  return steps;
+}
+
+TEST(ScoreSourceSession, RewardsConfidentProgressAlongTheSourcesClips) {
+  const auto source = std::make_shared<const LevelSource>(11);  // levels 0, 10, …, 100; π_j = j/10
+  RewardSession session(source);
+  const std::vector<Step> steps = push_levels(session, {30, 30, 40, 55, 60, 50, 100, 103});
+  EXPECT_FALSE(steps[0].scored);  // a clip holds 2 frames
+  const std::vector<int> matched = {-1, 3, 4, 5, 6, 5, 10, 10};
+  const std::vector<bool> confident = {false, true, true, false, true, true, true, true};
+  const std::vector<float> progress = {0, 0.3f, 0.4f, 0.4f, 0.6f, 0.6f, 1.0f, 1.0f};
+  for (size_t t = 1; t < steps.size(); ++t) {
+    SCOPED_TRACE("frame " + std::to_string(t));
+    EXPECT_EQ(steps[t].matched_clip, matched[t]);
+    EXPECT_EQ(steps[t].confident, confident[t]);
+    EXPECT_FLOAT_EQ(steps[t].progress, progress[t]);
+    EXPECT_EQ(steps[t].reward, progress[t] > progress[t - 1] ? 1.0f : 0.0f);
+  }
+  session.reset();
+  EXPECT_EQ(push_levels(session, {100, 100}).back().progress, 1.0f);
+
+  SessionOptions delta;
+  delta.mode = RewardMode::kDelta;
+  delta.score_every = 2;  // frames 1, 3, 5 … are scored
+  RewardSession thinned(source, delta);
+  const std::vector<Step> thin = push_levels(thinned, {0, 20, 90, 90, 0, 50});
+  EXPECT_TRUE(thin[1].scored && !thin[2].scored && thin[3].scored && thin[5].scored);
+  EXPECT_FLOAT_EQ(thin[1].reward + thin[3].reward + thin[5].reward, 0.9f);  // 0.2, then 0.9, then none
 }
 
 }  // namespace

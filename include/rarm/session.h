@@ -9,6 +9,7 @@
 
 #include "rarm/frame.h"
 #include "rarm/reference.h"
+#include "rarm/score_source.h"
 #include "rarm/thread_pool.h"
 
 namespace rarm {
@@ -78,6 +79,10 @@ struct Step {
 class RewardSession {
  public:
   explicit RewardSession(std::shared_ptr<const Reference> reference, const SessionOptions& options = {});
+  /// A session whose score rows come from `source` (score_source.h) instead of a Reference's model: the same
+  /// schedule, blank-frame rule, gate and rewards. `push` and `push_all` take frames as they are:
+  /// `match_colour`, `align_view`, `push_encoded` and `push_batch` need a Reference and are refused.
+  explicit RewardSession(std::shared_ptr<const ScoreSource> source, const SessionOptions& options = {});
   ~RewardSession();
   RewardSession(RewardSession&&) noexcept;
   RewardSession& operator=(RewardSession&&) noexcept;
@@ -112,6 +117,8 @@ class RewardSession {
   /// With `align_view`, the map this episode's first frame set (moves() false where the view is kept as it
   /// was); null before the episode's first frame or without `align_view`.
   const ViewAlignment* view_alignment() const noexcept;
+  /// The Reference of a session made on one; a session on a ScoreSource has none (reference_ptr() is null,
+  /// and reference() must not be called).
   const Reference& reference() const noexcept;
   const std::shared_ptr<const Reference>& reference_ptr() const noexcept;
 

@@ -164,7 +164,8 @@ void ModelConfig::validate() const {
   if (std::find(encoders.begin(), encoders.end(), frame_encoder) == encoders.end()) {
     std::string known;
     for (const std::string& name : encoders) known += (known.empty() ? "\"" : ", \"") + name + "\"";
-    need(false, "frame_encoder", str_cat("names \"", frame_encoder, "\", an architecture this build has no encoder for (it has ", known, ")"));
+    need(false, "frame_encoder",
+         str_cat("names \"", frame_encoder, "\", an architecture this build has no encoder for (it has ", known, ")"));
   }
   need(image_size % patch_size == 0, "image_size",
        str_cat("must be a multiple of patch_size ", patch_size, ", got ", image_size));

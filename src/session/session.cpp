@@ -7,6 +7,7 @@
 
 #include "model/preprocess.h"
 #include "rarm/progress_gate.h"
+#include "rarm/score_source.h"
 #include "session/reference_impl.h"
 #include "util/check.h"
 
@@ -16,12 +17,17 @@ struct RewardSession::State {
   // A pooled frame kept for the clips that still need it; frame < 0 marks a free slot.
   struct KeptFrame {
     int64_t frame = -1;
-    Mat tokens;
-    bool blank = false;  // is_blank_frame of the frame as pushed
+    Mat tokens;                   // sessions on a Reference
+    std::vector<float> encoding;  // sessions on a ScoreSource
+    bool blank = false;           // is_blank_frame of the frame as pushed
   };
 
+  // Exactly one of the two is set: the session scores with the reference's model, or with the source.
   std::shared_ptr<const Reference> reference;
+  std::shared_ptr<const ScoreSource> source;
   SessionOptions options;
+  int clip_length;
+  int frame_stride;
   std::unique_ptr<ThreadPool> own_pool;
   ProgressGate gate;
   int64_t frames_seen = 0;
@@ -37,6 +43,8 @@ struct RewardSession::State {
   std::vector<const ReferenceClip*> refs;
   std::vector<float> row;
   std::vector<PairScratch> pair_scratch;
+  std::vector<float> encoding;  // the source's encoding of the frame being pushed
+  std::vector<const std::vector<float>*> encoded_clip;
   // With options.align_view and options.match_colour: this episode's view alignment and colour match, set
   // from its first frame; the aligned frame when both are on, and the frame as encoded.
   std::optional<ViewAlignment> view;
@@ -47,15 +55,32 @@ struct RewardSession::State {
   State(std::shared_ptr<const Reference> ref, const SessionOptions& opts)
       : reference(std::move(ref)),
         options(opts),
+        clip_length(reference->model().config().clip_length),
+        frame_stride(reference->frame_stride()),
         gate(reference->progress_labels(), reference->thresholds(), opts.mode,
              tracking_window(opts.track_pace, opts.score_every, reference->impl().window_step)),
         kept(static_cast<size_t>(span() + 1)),
         pixels(3 * static_cast<size_t>(config().image_size) * config().image_size) {
     for (const ReferenceClip& r : this->ref().clips) refs.push_back(&r);
-    clip.reserve(config().clip_length);
+    clip.reserve(clip_length);
     // A reference that cannot be matched to is refused now rather than at the first frame.
     if (opts.match_colour) check_colour_spread(reference_colour(), kReferenceFrame);
     if (opts.align_view) reference->view_template().check_alignable();
+  }
+
+  State(std::shared_ptr<const ScoreSource> src, const SessionOptions& opts)
+      : source(std::move(src)),
+        options(opts),
+        clip_length(source->clip_length()),
+        frame_stride(source->frame_stride()),
+        gate(source->calibration().progress_labels, source->calibration().thresholds, opts.mode,
+             tracking_window(opts.track_pace, opts.score_every, source->window_step())),
+        kept(static_cast<size_t>(span() + 1)) {
+    RARM_CHECK(clip_length >= 1 && frame_stride >= 1, ErrorCode::kArgument,
+               "a ScoreSource needs clip_length and frame_stride >= 1, got ", clip_length, " and ", frame_stride);
+    RARM_CHECK(!transforms_frames(), ErrorCode::kArgument,
+               "match_colour and align_view need a Reference: a session on a ScoreSource takes its frames as they are");
+    encoded_clip.reserve(clip_length);
   }
 
   static constexpr const char* kReferenceFrame = "the reference's first frame";
@@ -90,13 +115,13 @@ struct RewardSession::State {
   const detail::ReferenceImpl& ref() const { return reference->impl(); }
   const ModelConfig& config() const { return reference->model().config(); }
   ThreadPool& pool() { return options.pool ? *options.pool : *own_pool; }
-  int64_t span() const { return static_cast<int64_t>(config().clip_length - 1) * ref().frame_stride; }
+  int64_t span() const { return static_cast<int64_t>(clip_length - 1) * frame_stride; }
 
   bool is_scored(int64_t t) const { return is_scored_frame(t, span(), options.score_every); }
   // Whether frame t belongs to a clip that will be scored (now or later).
   bool is_needed(int64_t t) const {
-    for (int k = 0; k < config().clip_length; ++k) {
-      if (is_scored(t + static_cast<int64_t>(k) * ref().frame_stride)) return true;
+    for (int k = 0; k < clip_length; ++k) {
+      if (is_scored(t + static_cast<int64_t>(k) * frame_stride)) return true;
     }
     return false;
   }
@@ -108,30 +133,34 @@ struct RewardSession::State {
     ref().model_impl().encoder->encode_pooled(&input, 1, &encoded, pool());
   }
 
-  // Scores frame t (pooled = its tokens, null when not needed; blank: whether it is a blank frame) and
-  // commits it. Everything that can throw happens before the state changes.
-  Step advance(const Mat* pooled, bool blank, ThreadPool& compute) {
+  // Scores frame t (needed: whether a scored clip holds it; its encoding is `pooled` on a Reference and
+  // `encoding` on a ScoreSource; blank: whether it is a blank frame) and commits it. Everything that can throw
+  // happens before the state changes.
+  Step advance(bool needed, const Mat* pooled, bool blank, ThreadPool& compute) {
     const int64_t t = frames_seen;
     Step step;
     step.frame_index = t;
     if (is_scored(t)) {
       clip.clear();
+      encoded_clip.clear();
       bool clip_blank = false;
-      for (int k = 0; k < config().clip_length; ++k) {
-        const int64_t f = detail::clip_frame(t, k, config().clip_length, ref().frame_stride);
-        if (f == t) {
-          clip.push_back(pooled);
-          clip_blank |= blank;
-        } else {
-          const KeptFrame& kept_frame = find(f);
-          clip.push_back(&kept_frame.tokens);
-          clip_blank |= kept_frame.blank;
-        }
+      for (int k = 0; k < clip_length; ++k) {
+        const int64_t f = detail::clip_frame(t, k, clip_length, frame_stride);
+        const KeptFrame* kept_frame = f == t ? nullptr : &find(f);
+        clip.push_back(kept_frame ? &kept_frame->tokens : pooled);
+        encoded_clip.push_back(kept_frame ? &kept_frame->encoding : &encoding);
+        clip_blank |= kept_frame ? kept_frame->blank : blank;
       }
-      const detail::ModelImpl& model = ref().model_impl();
-      model.clip_encoder.encode(clip, compute, clip_tokens);
-      model.comparator.query(clip_tokens, compute, query);
-      model.comparator.score_all(query, refs, compute, row, pair_scratch);
+      if (source) {
+        source->score(encoded_clip, row);
+        RARM_CHECK(row.size() == static_cast<size_t>(gate.clip_count()), ErrorCode::kArgument,
+                   "the ScoreSource gave ", row.size(), " scores for ", gate.clip_count(), " reference clips");
+      } else {
+        const detail::ModelImpl& model = ref().model_impl();
+        model.clip_encoder.encode(clip, compute, clip_tokens);
+        model.comparator.query(clip_tokens, compute, query);
+        model.comparator.score_all(query, refs, compute, row, pair_scratch);
+      }
       gate.score(row.data(), step, clip_blank);  // the last call that can throw; it changes nothing when it does
       if (options.keep_scores) step.scores = row;
     } else {
@@ -141,11 +170,15 @@ struct RewardSession::State {
     for (KeptFrame& k : kept) {
       if (k.frame >= 0 && k.frame < t + 1 - span()) k.frame = -1;
     }
-    if (pooled) {
+    if (needed) {
       for (KeptFrame& k : kept) {
         if (k.frame < 0) {
           k.frame = t;
-          k.tokens = *pooled;
+          if (source) {
+            k.encoding = encoding;
+          } else {
+            k.tokens = *pooled;
+          }
           k.blank = blank;
           break;
         }
@@ -181,6 +214,13 @@ RewardSession::RewardSession(std::shared_ptr<const Reference> reference, const S
   if (!options.pool) state_->own_pool = std::make_unique<ThreadPool>(options.n_threads);
 }
 
+RewardSession::RewardSession(std::shared_ptr<const ScoreSource> source, const SessionOptions& options) {
+  RARM_CHECK(source != nullptr, ErrorCode::kArgument, "RewardSession needs a score source (got null)");
+  validate_options(options);
+  state_ = std::make_unique<State>(std::move(source), options);
+  if (!options.pool) state_->own_pool = std::make_unique<ThreadPool>(options.n_threads);
+}
+
 RewardSession::~RewardSession() = default;
 RewardSession::RewardSession(RewardSession&&) noexcept = default;
 RewardSession& RewardSession::operator=(RewardSession&&) noexcept = default;
@@ -189,16 +229,22 @@ Step RewardSession::push(const FrameView& frame) {
   State& s = *state_;
   validate_frame(frame);
   const bool needed = s.is_needed(s.frames_seen);
+  if (s.source) {
+    if (needed) s.encoding = s.source->encode(frame);
+    return s.advance(needed, nullptr, needed && is_blank_frame(frame), s.pool());
+  }
   if (needed || s.frames_seen == 0) {  // frame 0 sets the episode's maps even when no clip needs it
     const FrameView matched = s.as_encoded(frame, 0, s.matched);
     if (needed) s.encode(matched);
   }
   const bool blank = needed && is_blank_frame(frame);  // as given: a colour match would stretch a near-flat frame
-  return s.advance(needed ? &s.encoded : nullptr, blank, s.pool());
+  return s.advance(needed, &s.encoded, blank, s.pool());
 }
 
 Step RewardSession::push_encoded(const std::vector<float>& pooled_frame) {
   State& s = *state_;
+  RARM_CHECK(!s.source, ErrorCode::kArgument,
+             "push_encoded takes a model's tokens: use push() on a session on a ScoreSource");
   RARM_CHECK(!s.transforms_frames(), ErrorCode::kArgument, "push_encoded gets encoded tokens, which cannot "
              "be aligned or colour-matched: use push() or a session without align_view and match_colour");
   // Kept, a non-finite value would make every clip it joins throw, blaming the checkpoint, until reset().
@@ -209,12 +255,17 @@ Step RewardSession::push_encoded(const std::vector<float>& pooled_frame) {
                "); tokens must be finite");
   }
   s.encoded = detail::to_mat(pooled_frame, s.config().pooled_tokens(), dim, "pooled frame");
-  return s.advance(s.is_needed(s.frames_seen) ? &s.encoded : nullptr, /*blank=*/false, s.pool());
+  return s.advance(s.is_needed(s.frames_seen), &s.encoded, /*blank=*/false, s.pool());
 }
 
 std::vector<Step> RewardSession::push_all(const std::vector<FrameView>& frames) {
   State& s = *state_;
   for (size_t f = 0; f < frames.size(); ++f) validate_numbered_frame(frames[f], f, "frame");
+  if (s.source) {  // a source has no batched encoder
+    std::vector<Step> steps;
+    for (const FrameView& frame : frames) steps.push_back(push(frame));
+    return steps;
+  }
   // Encode every needed frame first, in batches, then step through the rollout.
   std::vector<FrameView> needed;
   std::vector<size_t> needed_index;
@@ -241,7 +292,7 @@ std::vector<Step> RewardSession::push_all(const std::vector<FrameView>& frames) 
   }
   std::vector<Step> steps;
   for (size_t f = 0; f < frames.size(); ++f) {
-    steps.push_back(s.advance(pooled[f].size() ? &pooled[f] : nullptr, blank[f], s.pool()));
+    steps.push_back(s.advance(pooled[f].size() > 0, &pooled[f], blank[f], s.pool()));
   }
   return steps;
 }
@@ -255,6 +306,8 @@ std::vector<Step> RewardSession::push_batch(const std::vector<RewardSession*>& s
     RARM_CHECK(sessions[i] != nullptr, ErrorCode::kArgument, "push_batch: session ", i, " is null");
     RARM_CHECK(distinct.insert(sessions[i]).second, ErrorCode::kArgument, "push_batch: session ", i,
                " appears twice");
+    RARM_CHECK(!sessions[i]->state_->source, ErrorCode::kArgument, "push_batch: session ", i,
+               " scores with a ScoreSource, which has no model to batch frames for: push() its frame");
     validate_numbered_frame(frames[i], i, "frame of session");
   }
   // Matched into each session's own buffer, so that the views stay valid until the batch is encoded.
@@ -293,7 +346,7 @@ std::vector<Step> RewardSession::push_batch(const std::vector<RewardSession*>& s
   std::vector<Step> steps;
   for (size_t i = 0; i < sessions.size(); ++i) {
     const bool blank = pooled[i].size() && is_blank_frame(frames[i]);
-    steps.push_back(sessions[i]->state_->advance(pooled[i].size() ? &pooled[i] : nullptr, blank, pool));
+    steps.push_back(sessions[i]->state_->advance(pooled[i].size() > 0, &pooled[i], blank, pool));
   }
   return steps;
 }
