@@ -32,7 +32,7 @@ Steps (all outputs under runs/reward-quality/, the page and its plots under docs
  13. the page.
 Every comparator runs through the same gate: the learned ones with the shipped model's default slack, the
 pixel baseline with the slack the same rule chose for it (both in spread units); step 12 gives the pixel
-baseline a slack in step units instead, chosen on the validation split (models/README.md).
+baseline a slack in step units instead, chosen on the validation split (docs/experimental.md).
 """
 from __future__ import annotations
 
@@ -622,7 +622,7 @@ def write_page(clean: list[dict], adapted: list[dict], perturbed: list[dict], na
              "over that of successes; AUC separates successes from failures by final progress.", ""]
     lines += ["## Mean over the four tasks, binary reward (the paper's)", ""]
     lines += table([("mean", c, mean_of(c, "binary")) for c in order])
-    lines += ["", f"Against the targets (issue 7), `{name}`:"]
+    lines += ["", f"Against the targets (VOC ≥ 0.8, reversed VOC ≤ 0, failure/success ≤ 0.5), `{name}`:"]
     lines += verdict(mean_of(name, "binary"), mean_of("pixels", "binary"))
     stepped_test = [mean_of(c, "binary", results=stepped["rotated-test"]) for c in (name, "pixels")]
     lines += ["- against the pixel baseline gated per clip (section \"A per-clip gate for the pixel baseline\"), both "

@@ -5,7 +5,7 @@ By default every product runs in the dtype of its inputs: float32, or float64 in
 `products(torch.bfloat16)` the operands are rounded to bfloat16 and the results cast back to the input's
 dtype; accumulation stays in float32 (oneDNN on CPUs with AVX512-BF16, tensor cores on CUDA). Training
 can use it (`train --precision bf16|auto`): float32 products are most of a training step's time, and
-bfloat16 ones are far faster on such CPUs (models/README.md gives the measured step times, and how the
+bfloat16 ones are far faster on such CPUs (docs/experiment-log.md gives the measured step times, and how the
 model of such a run scored). Norms, softmax, RoPE and the loss stay in the input dtype either way.
 """
 from __future__ import annotations

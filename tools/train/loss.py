@@ -26,7 +26,7 @@ class TwinDifferenceHead(torch.nn.Module):
     """Training only, never exported: a logit per pool cell, from |token − twin's token|, that the cell differs.
 
     The still twins' objects cover a few pixels, and the contrastive loss alone did not teach the comparator to
-    tell a twin from its clip (models/README.md). A linear read-out of the token difference can only say where
+    tell a twin from its clip (docs/experiment-log.md). A linear read-out of the token difference can only say where
     the clips differ if the encoder keeps a few-pixel change in the tokens of its own cell."""
 
     def __init__(self, dim: int):

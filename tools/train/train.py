@@ -170,7 +170,7 @@ def main() -> None:
                              "part; on a GPU it is the sampling, so give it most of the cores)")
     parser.add_argument("--precision", choices=("f32", "bf16", "auto"), default="f32",
                         help="arithmetic of the matrix products: f32 (the shipped model's recipe), or bf16 "
-                             "operands with float32 accumulation (faster; see models/README.md for how its "
+                             "operands with float32 accumulation (faster; see docs/experiment-log.md for how its "
                              "one full run scored); auto: bf16 on CUDA and on CPUs with native bfloat16 "
                              "(AVX512-BF16, AMX), else f32")
     parser.add_argument("--save-every", type=int, default=50)
