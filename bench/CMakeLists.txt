@@ -4,7 +4,7 @@ add_executable(latency_vs_baselines latency_vs_baselines.cpp self_latency.cpp sh
 rarm_set_warnings(latency_vs_baselines)
 target_include_directories(latency_vs_baselines PRIVATE ${PROJECT_SOURCE_DIR}/src)
 target_compile_definitions(latency_vs_baselines PRIVATE RARM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-target_link_libraries(latency_vs_baselines PRIVATE rarm Eigen3::Eigen nlohmann_json::nlohmann_json)
+target_link_libraries(latency_vs_baselines PRIVATE rarm rarm_synthetic Eigen3::Eigen nlohmann_json::nlohmann_json)
 
 # Per-kernel micro-benchmarks (Google Benchmark, Debian's libbenchmark-dev).
 find_package(benchmark REQUIRED)

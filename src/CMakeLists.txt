@@ -47,7 +47,6 @@ add_library(rarm
   model/clip_encoder.cpp
   model/comparator.cpp
   model/model.cpp
-  model/synthetic_checkpoint.cpp
   io/video.cpp
   session/progress_gate.cpp
   session/colour_match.cpp
@@ -70,6 +69,13 @@ endif()
 target_link_libraries(rarm
   PRIVATE Eigen3::Eigen nlohmann_json::nlohmann_json ${OpenCV_LIBS}
   PUBLIC Threads::Threads)
+
+# Checkpoints of synthetic weights for the tests and benchmarks (bit-identical to tools/rarm_ref/synthetic.py);
+# not part of the installed library.
+add_library(rarm_synthetic STATIC model/synthetic_checkpoint.cpp)
+rarm_set_warnings(rarm_synthetic)
+target_include_directories(rarm_synthetic PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(rarm_synthetic PUBLIC rarm PRIVATE Eigen3::Eigen)
 
 # The default model (models/README.md): installed with rarm, and found in the source tree by programs run
 # from a build tree.

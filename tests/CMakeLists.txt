@@ -5,7 +5,7 @@ include(GoogleTest)
 # Test-only helpers: golden-file access and the parity check.
 add_library(rarm_testutil STATIC testutil/golden.cpp)
 target_include_directories(rarm_testutil PUBLIC ${PROJECT_SOURCE_DIR}/src ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(rarm_testutil PUBLIC rarm GTest::gtest Eigen3::Eigen nlohmann_json::nlohmann_json)
+target_link_libraries(rarm_testutil PUBLIC rarm rarm_synthetic GTest::gtest Eigen3::Eigen nlohmann_json::nlohmann_json)
 target_compile_definitions(rarm_testutil PUBLIC
   RARM_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
   RARM_SHIPPED_MODEL="${PROJECT_SOURCE_DIR}/models/rarm-tiny.safetensors"

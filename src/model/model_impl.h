@@ -14,6 +14,10 @@
 
 namespace rarm::detail {
 
+/// Frames encoded per call when many are at hand (a reference, push_all): enough rows for large GEMMs, few
+/// enough to bound the activations' memory.
+constexpr size_t kEncodeBatch = 8;
+
 struct ModelImpl {
   // The stage objects keep references to `config` and `weights`: ModelImpl never moves (held by pointer).
   ModelImpl(std::string file_path, ModelConfig model_config, ModelWeights model_weights)

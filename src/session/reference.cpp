@@ -20,13 +20,6 @@ QueryClip encode_query_clip(const ModelImpl& model, const std::vector<const Mat*
 
 }  // namespace detail
 
-namespace {
-
-// Frames encoded per batch: enough for large GEMMs, little enough to keep activations small.
-constexpr size_t kEncodeBatch = 8;
-
-}  // namespace
-
 std::shared_ptr<const Reference> Reference::from_frames(std::shared_ptr<const Model> model,
                                                         const std::vector<FrameView>& frames,
                                                         const ReferenceOptions& options) {
@@ -73,8 +66,8 @@ std::shared_ptr<const Reference> Reference::from_frames(std::shared_ptr<const Mo
   };
 
   std::vector<Mat> pooled;
-  for (size_t begin = 0; begin < seen.size(); begin += kEncodeBatch) {
-    const size_t end = std::min(seen.size(), begin + kEncodeBatch);
+  for (size_t begin = 0; begin < seen.size(); begin += detail::kEncodeBatch) {
+    const size_t end = std::min(seen.size(), begin + detail::kEncodeBatch);
     for (Mat& p : m.encode_frames({seen.begin() + begin, seen.begin() + end}, pool)) {
       pooled.push_back(std::move(p));
     }

@@ -283,9 +283,8 @@ std::vector<Step> RewardSession::push_all(const std::vector<FrameView>& frames) 
     }
   }
   std::vector<Mat> pooled(frames.size());
-  constexpr size_t kBatch = 8;
-  for (size_t begin = 0; begin < needed.size(); begin += kBatch) {
-    const size_t end = std::min(needed.size(), begin + kBatch);
+  for (size_t begin = 0; begin < needed.size(); begin += detail::kEncodeBatch) {
+    const size_t end = std::min(needed.size(), begin + detail::kEncodeBatch);
     std::vector<Mat> batch = s.ref().model_impl().encode_frames(
         {needed.begin() + begin, needed.begin() + end}, s.pool());
     for (size_t i = begin; i < end; ++i) pooled[needed_index[i]] = std::move(batch[i - begin]);
