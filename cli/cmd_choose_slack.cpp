@@ -62,7 +62,7 @@ int run_choose_slack(const std::vector<std::string>& argv) {
   const std::string name = args.has("pixels")    ? "pixels"
                            : args.has("mixture") ? args.get("mixture")
                                                  : model->path();
-  const eval::Comparator comparator = args.has("pixels") || args.has("mixture")
+  const eval::NamedComparator comparator = args.has("pixels") || args.has("mixture")
                                           ? comparator_from_spec(name, *model, precision(args))
                                           : eval::model_comparator("model", model);
   // Videos too short for one clip cannot be references; they are skipped, as the training sampler does.

@@ -44,23 +44,23 @@ std::string file_stem(const std::string& path) { return std::filesystem::path(pa
 
 // The model, then each of --baselines: "pixels", a checkpoint or a mixture, each named as the reports show it,
 // pixels and mixtures at their own slack where one is given.
-std::vector<eval::Comparator> comparators(const std::shared_ptr<const Model>& model, const std::string& list,
+std::vector<eval::NamedComparator> comparators(const std::shared_ptr<const Model>& model, const std::string& list,
                                           Precision precision, std::optional<double> pixel_slack,
                                           SlackUnit pixel_slack_unit, std::optional<double> mixture_slack) {
-  std::vector<eval::Comparator> out = {eval::model_comparator(file_stem(model->path()), model)};
+  std::vector<eval::NamedComparator> out = {eval::model_comparator(file_stem(model->path()), model)};
   const std::vector<std::string> baselines = split_list(list);
   if (baselines.empty()) throw UsageError("--baselines needs pixels, checkpoint paths, mixtures or none");
   if (baselines == std::vector<std::string>{"none"}) return out;
   for (const std::string& baseline : baselines) {
     if (baseline == "none") throw UsageError("--baselines none cannot be combined with other baselines");
-    eval::Comparator comparator = comparator_from_spec(baseline, *model, precision);
+    eval::NamedComparator comparator = comparator_from_spec(baseline, *model, precision);
     const bool pixels = baseline == "pixels";
     const std::optional<double> slack = pixels ? pixel_slack : is_mixture(baseline) ? mixture_slack : std::nullopt;
     const SlackUnit unit = pixels ? pixel_slack_unit : SlackUnit::kSpread;
     out.push_back(slack ? with_slack(std::move(comparator), *slack, unit) : std::move(comparator));
   }
   std::set<std::string> names;
-  for (const eval::Comparator& c : out) {
+  for (const eval::NamedComparator& c : out) {
     if (!names.insert(c.name).second) {
       throw UsageError("two comparators would both be reported as '" + c.name +
                        "' (--model and --baselines need distinct file names)");
@@ -154,8 +154,8 @@ int run_eval(const std::vector<std::string>& argv) {
   if (mixture_slack && *mixture_slack < 0) throw UsageError("--mixture-slack must be >= 0");
   if (args.has("pixel-slack-unit") && !pixel_slack) throw UsageError("--pixel-slack-unit needs --pixel-slack");
   const SlackUnit pixel_slack_unit = parse_slack_unit(args.get("pixel-slack-unit", "spread"));
-  const std::vector<eval::Comparator> compared = comparators(model, args.get("baselines", "pixels"), precision(args),
-                                                             pixel_slack, pixel_slack_unit, mixture_slack);
+  const std::vector<eval::NamedComparator> compared =
+      comparators(model, args.get("baselines", "pixels"), precision(args), pixel_slack, pixel_slack_unit, mixture_slack);
 
   ProgressBar bar("eval", "rollouts", !args.has("quiet"));
   options.progress = [&](int64_t done, int64_t total) { bar.update(done, total); };

@@ -14,7 +14,7 @@
 namespace rarm::cli {
 namespace {
 
-eval::Comparator single_comparator(const std::string& spec, const Model& model, Precision precision) {
+eval::NamedComparator single_comparator(const std::string& spec, const Model& model, Precision precision) {
   if (spec == "pixels") return eval::pixel_comparator(model.config());
   return eval::model_comparator(std::filesystem::path(spec).stem().string(), load_model(spec, precision));
 }
@@ -23,9 +23,9 @@ eval::Comparator single_comparator(const std::string& spec, const Model& model, 
 
 bool is_mixture(const std::string& spec) { return spec.find('+') != std::string::npos; }
 
-eval::Comparator comparator_from_spec(const std::string& spec, const Model& model, Precision precision) {
+eval::NamedComparator comparator_from_spec(const std::string& spec, const Model& model, Precision precision) {
   if (!is_mixture(spec)) return single_comparator(spec, model, precision);
-  std::vector<eval::Comparator> members;
+  std::vector<eval::NamedComparator> members;
   std::string name;
   for (size_t begin = 0; begin <= spec.size();) {
     const size_t end = std::min(spec.find('+', begin), spec.size());
@@ -38,7 +38,7 @@ eval::Comparator comparator_from_spec(const std::string& spec, const Model& mode
   return eval::mixture_comparator(name, std::move(members), model.config());
 }
 
-eval::Comparator with_slack(eval::Comparator comparator, double slack, SlackUnit unit) {
+eval::NamedComparator with_slack(eval::NamedComparator comparator, double slack, SlackUnit unit) {
   comparator.calibrate = [calibrate = comparator.calibrate, slack, unit](
                              const std::vector<const std::vector<Image>*>& references, eval::ScoringOptions options) {
     options.reference.slack = slack;

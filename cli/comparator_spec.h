@@ -13,12 +13,12 @@ namespace rarm::cli {
 /// `precision`), or "A+B+…", the mixture (eval/mixture_comparator.h) of such comparators with `model`'s
 /// default slack. Reported as "pixels", the checkpoint's file stem, or the members' names joined by "+".
 /// Throws UsageError for an empty part of a mixture, rarm::Error for a checkpoint that does not load.
-eval::Comparator comparator_from_spec(const std::string& spec, const Model& model, Precision precision);
+eval::NamedComparator comparator_from_spec(const std::string& spec, const Model& model, Precision precision);
 
 /// Whether `spec` names a mixture.
 bool is_mixture(const std::string& spec);
 
 /// `comparator`, calibrated with slack `slack` in `unit` whatever the scoring options say.
-eval::Comparator with_slack(eval::Comparator comparator, double slack, SlackUnit unit);
+eval::NamedComparator with_slack(eval::NamedComparator comparator, double slack, SlackUnit unit);
 
 }  // namespace rarm::cli

@@ -47,7 +47,7 @@ using ScorerFactory = std::function<std::unique_ptr<RolloutScorer>(
     const std::vector<const std::vector<Image>*>& references, const ScoringOptions&)>;
 
 /// A comparator and the name reports show it under.
-struct Comparator {
+struct NamedComparator {
   std::string name;
   ScorerFactory calibrate;
 };

@@ -318,7 +318,7 @@ TaskResult rotated_task(const RolloutScorer& scorer, const RolloutSet& set, cons
 
 // The path of the first of `references` that `comparator` cannot calibrate alone, for the error message
 // of a calibration of them all that failed.
-std::string first_failing(const Comparator& comparator, const std::vector<const std::vector<Image>*>& frames,
+std::string first_failing(const NamedComparator& comparator, const std::vector<const std::vector<Image>*>& frames,
                           const std::vector<std::string>& references, const ScoringOptions& scoring) {
   for (size_t r = 0; r + 1 < references.size(); ++r) {
     try {
@@ -344,7 +344,7 @@ void check_rotation(const std::vector<RolloutSet>& sets, const EvalOptions& opti
 
 }  // namespace
 
-std::vector<TaskResult> evaluate(const std::vector<Comparator>& comparators,
+std::vector<TaskResult> evaluate(const std::vector<NamedComparator>& comparators,
                                  const std::vector<RolloutSet>& sets, const EvalOptions& options) {
   if (options.rotate_references) check_rotation(sets, options);
   // A bad pace is rejected here, before any rollout is scored, not at the first replay.
@@ -371,9 +371,9 @@ std::vector<TaskResult> evaluate(const std::vector<Comparator>& comparators,
     }
     std::vector<const std::vector<Image>*> reference_frames;
     for (const std::string& path : references) reference_frames.push_back(&videos.get(path));
-    for (const Comparator& given : comparators) {
+    for (const NamedComparator& given : comparators) {
       const RolloutMatching matching{options.align_view, options.match_colour};
-      const Comparator comparator = matching.any() ? matched_to_reference(given, matching) : given;
+      const NamedComparator comparator = matching.any() ? matched_to_reference(given, matching) : given;
       std::unique_ptr<RolloutScorer> scorer;
       try {
         scorer = comparator.calibrate(reference_frames, options.scoring);

@@ -92,7 +92,7 @@ struct ModeResult {
 
 struct TaskResult {
   std::string task;
-  std::string comparator;  ///< Comparator::name
+  std::string comparator;  ///< NamedComparator::name
   int reference_clips = 0;  ///< of the given reference
   int references = 1;       ///< how many references the metrics are the mean over
   std::vector<std::string> reference_videos;  ///< with rotated references: the given one, then each success
@@ -102,7 +102,7 @@ struct TaskResult {
 /// Runs the benchmark: one TaskResult per task and comparator, task by task, the comparators in their order.
 /// Throws rarm::Error naming the video that cannot be read or the reference that cannot be calibrated, and
 /// for `rotate_references` with perturbations, the audit or a task without successes.
-std::vector<TaskResult> evaluate(const std::vector<Comparator>& comparators,
+std::vector<TaskResult> evaluate(const std::vector<NamedComparator>& comparators,
                                  const std::vector<RolloutSet>& sets, const EvalOptions& options);
 
 /// Per comparator (in the order they first appear), the mean over its tasks of each metric (NaN entries

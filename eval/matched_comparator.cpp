@@ -65,7 +65,7 @@ class MatchedScorer : public RolloutScorer {
 
 }  // namespace
 
-Comparator matched_to_reference(Comparator inner, RolloutMatching matching) {
+NamedComparator matched_to_reference(NamedComparator inner, RolloutMatching matching) {
   ScorerFactory calibrate = inner.calibrate;
   return {std::move(inner.name), [calibrate, matching](const std::vector<const std::vector<Image>*>& references,
                                                        const ScoringOptions& options) {

@@ -19,6 +19,6 @@ struct RolloutMatching {
 /// `inner` with every rollout aligned, then colour-matched, to each reference before it is scored against that
 /// reference, as `matching` asks. With several references each rollout is then scored once per reference, so
 /// it costs that many times the scoring.
-Comparator matched_to_reference(Comparator inner, RolloutMatching matching);
+NamedComparator matched_to_reference(NamedComparator inner, RolloutMatching matching);
 
 }  // namespace rarm::eval

@@ -88,7 +88,7 @@ class MixtureScorer : public RolloutScorer {
 
 }  // namespace
 
-Comparator mixture_comparator(std::string name, std::vector<Comparator> members, const ModelConfig& like) {
+NamedComparator mixture_comparator(std::string name, std::vector<NamedComparator> members, const ModelConfig& like) {
   if (members.size() < 2) {
     throw Error(ErrorCode::kArgument,
                 "a mixture needs at least two comparators, got " + std::to_string(members.size()));
@@ -96,7 +96,7 @@ Comparator mixture_comparator(std::string name, std::vector<Comparator> members,
   auto calibrate = [members = std::move(members), like](const std::vector<const std::vector<Image>*>& references,
                                                          const ScoringOptions& options) {
     std::vector<std::unique_ptr<RolloutScorer>> scorers;
-    for (const Comparator& member : members) scorers.push_back(member.calibrate(references, options));
+    for (const NamedComparator& member : members) scorers.push_back(member.calibrate(references, options));
     return std::unique_ptr<RolloutScorer>(std::make_unique<MixtureScorer>(std::move(scorers), options, like));
   };
   return {std::move(name), std::move(calibrate)};

@@ -14,6 +14,6 @@ namespace rarm::eval {
 /// The mixture of `members` (at least two), named `name`. Its default slack and unit are `like`'s, used
 /// where the scoring options give none. Calibrating throws rarm::Error(kArgument) when the members cut
 /// different numbers of reference clips.
-Comparator mixture_comparator(std::string name, std::vector<Comparator> members, const ModelConfig& like);
+NamedComparator mixture_comparator(std::string name, std::vector<NamedComparator> members, const ModelConfig& like);
 
 }  // namespace rarm::eval

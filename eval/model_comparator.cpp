@@ -70,7 +70,7 @@ class ModelScorer : public RolloutScorer {
 
 }  // namespace
 
-Comparator model_comparator(std::string name, std::shared_ptr<const Model> model) {
+NamedComparator model_comparator(std::string name, std::shared_ptr<const Model> model) {
   return {std::move(name),
           [model](const std::vector<const std::vector<Image>*>& references, const ScoringOptions& options) {
             ReferenceOptions reference_options = options.reference;

@@ -11,6 +11,6 @@
 namespace rarm::eval {
 
 /// Scores rollouts with `model`, exactly as a RewardSession rewards them.
-Comparator model_comparator(std::string name, std::shared_ptr<const Model> model);
+NamedComparator model_comparator(std::string name, std::shared_ptr<const Model> model);
 
 }  // namespace rarm::eval

@@ -143,7 +143,7 @@ std::shared_ptr<const ScoreSource> pixel_score_source(const std::vector<Image>& 
   return std::make_shared<const PixelSource>(reference, like, options);
 }
 
-Comparator pixel_comparator(const ModelConfig& like) {
+NamedComparator pixel_comparator(const ModelConfig& like) {
   return {"pixels", [like](const std::vector<const std::vector<Image>*>& references, const ScoringOptions& options) {
             return std::unique_ptr<RolloutScorer>(std::make_unique<PixelScorer>(references, like, options));
           }};

@@ -16,7 +16,7 @@ namespace rarm::eval {
 /// at the scoring options' frame stride (else `like.frame_stride`), reference clips every `window_step`
 /// frames; the reference's self-scores calibrate the gate with the options' slack and unit (else `like`'s).
 /// Runs on one thread: it is cheap next to a learned model.
-Comparator pixel_comparator(const ModelConfig& like);
+NamedComparator pixel_comparator(const ModelConfig& like);
 
 /// The pixel comparator on one reference (its frames) as a ScoreSource, so that a RewardSession can be
 /// rewarded by it: clips and calibration as `pixel_comparator`'s, from `options`' stride, window step, slack

@@ -62,7 +62,7 @@ std::vector<double> accept_rates(const std::vector<Step>& steps, const GateCalib
   return accepted;
 }
 
-SlackChoice choose_slack(const Comparator& comparator, const std::vector<std::vector<Image>>& videos,
+SlackChoice choose_slack(const NamedComparator& comparator, const std::vector<std::vector<Image>>& videos,
                          const SlackChoiceOptions& options) {
   if (videos.size() < 2) {
     throw Error(ErrorCode::kArgument, "choosing a slack needs at least 2 videos long enough for a clip, got " +

@@ -38,7 +38,7 @@ std::vector<Image> changed_copy(const std::vector<Image>& frames, uint32_t seed)
 
 /// Runs the rule of this header for `comparator` on `videos` (at least two). Throws rarm::Error(kArgument)
 /// for fewer than two videos or one too short for a clip.
-SlackChoice choose_slack(const Comparator& comparator, const std::vector<std::vector<Image>>& videos,
+SlackChoice choose_slack(const NamedComparator& comparator, const std::vector<std::vector<Image>>& videos,
                          const SlackChoiceOptions& options);
 
 /// Accept rates of one comparator's rows, for choose_slack and its tests: per κ of `slacks`, the fraction of

@@ -119,8 +119,8 @@ TEST(ColourMatchedComparator, ScoresARelitRolloutAsTheCleanOne) {
     }
   }
   const std::vector<Image> other_reference = testing::moving_square(4);
-  const eval::Comparator plain = eval::model_comparator("model", model);
-  const eval::Comparator matched = eval::matched_to_reference(plain, eval::RolloutMatching{false, true});
+  const eval::NamedComparator plain = eval::model_comparator("model", model);
+  const eval::NamedComparator matched = eval::matched_to_reference(plain, eval::RolloutMatching{false, true});
   EXPECT_EQ(matched.name, "model");
   const auto plain_scorer = plain.calibrate({&clean, &other_reference}, {});
   const auto matched_scorer = matched.calibrate({&clean, &other_reference}, {});

@@ -184,7 +184,7 @@ TEST_F(FocusedSessionTest, ScoresAsTheFramesCroppedByHand) {
 
 // rarm eval's model comparator encodes each rollout frame cropped to each reference's window.
 TEST_F(FocusedSessionTest, EvalScoresTheCroppedFrames) {
-  const eval::Comparator model = eval::model_comparator("model", model_);
+  const eval::NamedComparator model = eval::model_comparator("model", model_);
   eval::ScoringOptions focusing;
   focusing.reference.focus = true;
   const std::vector<Image> other = slide(20, 80, 3, 17);  // a second reference with another window

@@ -44,7 +44,8 @@ class FixedScorer : public RolloutScorer {
   GateCalibration calibration_;
 };
 
-Comparator fixed(std::string name, std::vector<float> self_scores, int clips, std::vector<std::vector<float>> rows) {
+NamedComparator fixed(std::string name, std::vector<float> self_scores, int clips,
+                      std::vector<std::vector<float>> rows) {
   return {std::move(name), [=](const std::vector<const std::vector<Image>*>&, const ScoringOptions& options) {
             return std::unique_ptr<RolloutScorer>(std::make_unique<FixedScorer>(self_scores, clips, rows, options));
           }};
@@ -70,7 +71,7 @@ TEST(MixtureComparator, AveragesTheMembersScoresEachInUnitsOfItsSpread) {
   // Frame 0 is not scored. At frame 1 a prefers clip 0 by 1 spread, b clip 2 by 3 spreads: b wins.
   const std::vector<std::vector<float>> rows_a = {{}, {3, 2, 2}, {0, 1, 4}};
   const std::vector<std::vector<float>> rows_b = {{}, {5, 5, 35}, {5, 15, 45}};
-  const Comparator mix = mixture_comparator(
+  const NamedComparator mix = mixture_comparator(
       "a+b", {fixed("a", kSelfA, 3, rows_a), fixed("b", scaled(kSelfA, 10, 5), 3, rows_b)}, slack_in_spreads(0.5));
   const std::vector<Image> frames(3);
   const auto scorer = mix.calibrate({&frames}, {});
@@ -101,7 +102,7 @@ TEST(MixtureComparator, AveragesTheMembersScoresEachInUnitsOfItsSpread) {
 
 TEST(MixtureComparator, RefusesFewerThanTwoMembersAndMembersWithOtherClips) {
   EXPECT_THROW(mixture_comparator("a", {fixed("a", kSelfA, 3, {})}, ModelConfig{}), Error);
-  const Comparator mix = mixture_comparator("a+c", {fixed("a", kSelfA, 3, {}), fixed("c", {1, 0, 0, 1}, 2, {})},
+  const NamedComparator mix = mixture_comparator("a+c", {fixed("a", kSelfA, 3, {}), fixed("c", {1, 0, 0, 1}, 2, {})},
                                             ModelConfig{});
   const std::vector<Image> frames;
   try {
@@ -116,7 +117,7 @@ TEST(MixtureComparator, RefusesMembersThatScoreOtherFrames) {
   const std::vector<std::vector<float>> scored = {{}, {1, 0, 0}}, unscored = {{}, {}};
   const std::vector<Image> frames(2);
   for (const auto& [first, second] : {std::pair{scored, unscored}, std::pair{unscored, scored}}) {
-    const Comparator mix =
+    const NamedComparator mix =
         mixture_comparator("a+b", {fixed("a", kSelfA, 3, first), fixed("b", kSelfA, 3, second)}, ModelConfig{});
     const auto scorer = mix.calibrate({&frames}, {});
     try {

@@ -360,7 +360,7 @@ TEST(PixelComparator, ScoresAgainstSeveralReferencesAsAgainstEachAlone) {
   const std::vector<Image> left = slide(0, 12), right = slide(12, 24), rollout = moving_square();
   ScoringOptions options;
   options.score_every = 2;
-  for (const Comparator& comparator : {model_comparator("tiny", model), pixel_comparator(model->config())}) {
+  for (const NamedComparator& comparator : {model_comparator("tiny", model), pixel_comparator(model->config())}) {
     SCOPED_TRACE(comparator.name);
     const auto both = comparator.calibrate({&left, &right}, options);
     ASSERT_EQ(both->reference_count(), 2u);
@@ -388,7 +388,7 @@ TEST(PixelComparatorEvaluation, RotatedReferencesGiveTheMeanOverEachReference) {
   EvalOptions options;
   options.modes = {RewardMode::kBinary, RewardMode::kUngated};
   options.audit = false;
-  const std::vector<Comparator> pixels = {pixel_comparator(clip_shape())};
+  const std::vector<NamedComparator> pixels = {pixel_comparator(clip_shape())};
   std::vector<TaskResult> alone;
   for (const auto& [reference, successes] : std::vector<std::pair<std::string, std::vector<std::string>>>{
            {left, {right, whole}}, {right, {left, whole}}, {whole, {left, right}}}) {

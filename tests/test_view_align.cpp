@@ -344,8 +344,8 @@ TEST_F(AlignedSessionTest, RefusesEncodedFramesAndNamesAFlatFirstFrame) {
 TEST(AlignedComparator, ScoresTheAlignedFrames) {
   const auto model = Model::load(std::string(RARM_TEST_DATA_DIR) + "/tiny_model.safetensors");
   const std::vector<Image> clean = sliding(nullptr), moved = sliding(&kMove);
-  const eval::Comparator plain = eval::model_comparator("model", model);
-  const eval::Comparator aligning = eval::matched_to_reference(plain, eval::RolloutMatching{true, false});
+  const eval::NamedComparator plain = eval::model_comparator("model", model);
+  const eval::NamedComparator aligning = eval::matched_to_reference(plain, eval::RolloutMatching{true, false});
   EXPECT_EQ(aligning.name, "model");
   const auto plain_scorer = plain.calibrate({&clean}, {});
   const auto aligning_scorer = aligning.calibrate({&clean}, {});
