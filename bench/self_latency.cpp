@@ -13,6 +13,7 @@
 #include "rarm/session.h"
 #include "rarm/version.h"
 #include "shapes.h"
+#include "util/impl_access.h"
 
 namespace rarm::bench {
 
@@ -53,7 +54,7 @@ nlohmann::json measure_rarm(const std::string& path, const LatencyPlan& plan) {
   LoadOptions options;
   options.precision = plan.bf16 ? Precision::kBF16 : Precision::kF32;
   const auto model = Model::load(path, options);
-  const detail::ModelImpl& m = model->impl();
+  const detail::ModelImpl& m = detail::impl_of(*model);
   const ModelConfig& c = m.config;
   ThreadPool pool(plan.threads);
   std::mt19937 rng(7);

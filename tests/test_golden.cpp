@@ -17,6 +17,7 @@
 #include "rarm/model.h"
 #include "testutil/golden.h"
 #include "model/synthetic_checkpoint.h"
+#include "util/impl_access.h"
 
 namespace rarm {
 namespace {
@@ -56,7 +57,7 @@ class GoldenTest : public ::testing::TestWithParam<Case> {
     golden_ = std::make_unique<Golden>(GetParam().golden);
     model_ = model_for(GetParam().golden, *golden_);
   }
-  const detail::ModelImpl& impl() const { return model_->impl(); }
+  const detail::ModelImpl& impl() const { return detail::impl_of(*model_); }
   const ModelConfig& config() const { return model_->config(); }
 
   // Frame i of the golden video as a view.

@@ -13,6 +13,7 @@
 #include "rarm/model.h"
 #include "rarm/error.h"
 #include "model/synthetic_checkpoint.h"
+#include "util/impl_access.h"
 
 namespace rarm {
 namespace {
@@ -85,8 +86,8 @@ TEST(Weights, TinyModelLoads) {
 TEST(Weights, MapAndReadGiveTheSameModel) {
   const auto mapped = Model::load(kTinyModel, {FileAccess::kMap});
   const auto read = Model::load(kTinyModel, {FileAccess::kRead});
-  EXPECT_EQ(mapped->impl().weights.encoder.layers[1].up.weight,
-            read->impl().weights.encoder.layers[1].up.weight);
+  EXPECT_EQ(detail::impl_of(*mapped).weights.encoder.layers[1].up.weight,
+            detail::impl_of(*read).weights.encoder.layers[1].up.weight);
 }
 
 TEST(Weights, MissingTensorIsNamed) {
@@ -166,7 +167,7 @@ TEST(Weights, LoraIsMergedIntoTheBaseWeight) {
   const std::string p = "encoder.layer.1.attention.v_proj";
   const Mat expected = matrix(p + ".weight") + static_cast<float>(c.lora_alpha / c.lora_rank) *
                                                    (matrix(p + ".lora_B") * matrix(p + ".lora_A"));
-  const Mat& merged = model->impl().weights.encoder.layers[1].v.weight;
+  const Mat& merged = detail::impl_of(*model).weights.encoder.layers[1].v.weight;
   EXPECT_LT((merged - expected).cwiseAbs().maxCoeff(), 1e-6f);
   EXPECT_GT((merged - matrix(p + ".weight")).cwiseAbs().maxCoeff(), 1e-3f);  // LoRA did change it
 }
@@ -183,7 +184,7 @@ TEST(Weights, Bf16AndF16CheckpointsLoad) {
     const std::string path = tmp_path(std::string("half_") + io::dtype_name(dtype) + ".safetensors");
     write_synthetic_checkpoint(path, config, 7, dtype);
     const auto model = Model::load(path);
-    const Mat& w = model->impl().weights.temporal.up.weight;
+    const Mat& w = detail::impl_of(*model).weights.temporal.up.weight;
     const float tolerance = dtype == io::DType::kBF16 ? 1.0f / 256 : 1.0f / 1024;
     double worst = 0;
     for (int i = 0; i < w.size(); ++i) {
@@ -212,7 +213,7 @@ TEST(Weights, NonFiniteWeightIsRefusedNamingTheTensor) {
   LoadOptions trusted;
   trusted.check_finite = false;
   const auto model = Model::load(path, trusted);
-  EXPECT_TRUE(std::isnan(model->impl().weights.temporal.up.weight.data()[5]));
+  EXPECT_TRUE(std::isnan(detail::impl_of(*model).weights.temporal.up.weight.data()[5]));
 
   c = Checkpoint::tiny();
   set_f32(c.find("comparator.head.bias"), 0, -std::numeric_limits<float>::infinity());

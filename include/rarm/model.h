@@ -16,6 +16,7 @@ namespace rarm {
 
 namespace detail {
 struct ModelImpl;
+struct ImplAccess;
 }
 
 /// How the checkpoint's bytes are read.
@@ -87,10 +88,8 @@ class Model {
   float compare(const std::vector<float>& x_clip, const std::vector<float>& y_clip,
                 ThreadPool& pool) const;
 
-  /// Internal representation, for the library's own use.
-  const detail::ModelImpl& impl() const noexcept { return *impl_; }
-
  private:
+  friend struct detail::ImplAccess;
   explicit Model(std::unique_ptr<detail::ModelImpl> impl);
   std::unique_ptr<detail::ModelImpl> impl_;
 };

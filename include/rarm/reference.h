@@ -22,6 +22,7 @@ namespace rarm {
 
 namespace detail {
 struct ReferenceImpl;
+struct ImplAccess;
 }
 
 /// Called with (done, total) while long work runs; may be empty.
@@ -93,10 +94,8 @@ class Reference {
   /// frames cropped to it.
   const FocusWindow& focus() const noexcept;
 
-  /// Internal representation, for the library's own use.
-  const detail::ReferenceImpl& impl() const noexcept { return *impl_; }
-
  private:
+  friend struct detail::ImplAccess;
   explicit Reference(std::unique_ptr<detail::ReferenceImpl> impl);
   std::unique_ptr<detail::ReferenceImpl> impl_;
 };

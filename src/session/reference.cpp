@@ -9,6 +9,7 @@
 #include "rarm/video.h"
 #include "session/reference_impl.h"
 #include "util/check.h"
+#include "util/impl_access.h"
 
 namespace rarm {
 namespace detail {
@@ -58,7 +59,7 @@ std::shared_ptr<const Reference> Reference::from_frames(std::shared_ptr<const Mo
   if (options.focus) impl->focus = focus_window(*impl->view);
   std::vector<FrameView> seen;  // the frames as the model sees them
   for (const FrameView& frame : frames) seen.push_back(impl->focus.crop(frame));
-  const detail::ModelImpl& m = model->impl();
+  const detail::ModelImpl& m = detail::impl_of(*model);
   const int64_t clips = (static_cast<int64_t>(frames.size()) - span - 1) / options.window_step + 1;
   const int64_t total_work = static_cast<int64_t>(frames.size()) + clips;
   auto report = [&](int64_t done) {

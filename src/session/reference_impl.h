@@ -10,6 +10,7 @@
 #include "model/model_impl.h"
 #include "rarm/progress_gate.h"
 #include "rarm/reference.h"
+#include "util/impl_access.h"
 
 namespace rarm::detail {
 
@@ -25,7 +26,7 @@ struct ReferenceImpl {
   std::optional<ViewTemplate> view;  // set with the rest; optional only for the order of construction
   FocusWindow focus;
 
-  const ModelImpl& model_impl() const { return model->impl(); }
+  const ModelImpl& model_impl() const { return impl_of(*model); }
   int clip_count() const { return static_cast<int>(clips.size()); }
 };
 

@@ -58,7 +58,7 @@ struct RewardSession::State {
         clip_length(reference->model().config().clip_length),
         frame_stride(reference->frame_stride()),
         gate(reference->progress_labels(), reference->thresholds(), opts.mode,
-             tracking_window(opts.track_pace, opts.score_every, reference->impl().window_step)),
+             tracking_window(opts.track_pace, opts.score_every, detail::impl_of(*reference).window_step)),
         kept(static_cast<size_t>(span() + 1)),
         pixels(3 * static_cast<size_t>(config().image_size) * config().image_size) {
     for (const ReferenceClip& r : this->ref().clips) refs.push_back(&r);
@@ -112,7 +112,7 @@ struct RewardSession::State {
     return out;
   }
 
-  const detail::ReferenceImpl& ref() const { return reference->impl(); }
+  const detail::ReferenceImpl& ref() const { return detail::impl_of(*reference); }
   const ModelConfig& config() const { return reference->model().config(); }
   ThreadPool& pool() { return options.pool ? *options.pool : *own_pool; }
   int64_t span() const { return static_cast<int64_t>(clip_length - 1) * frame_stride; }
