@@ -2,7 +2,7 @@
 # SPDX-License-Identifier: Apache-2.0
 """Writes tests/data/malformed/: one tiny safetensors file per loader rule it breaks, a few valid files, and a
 README.md listing them. The rules are those of docs/checkpoint-format.md, "File rules the loader enforces";
-tests/test_safetensors.cpp checks the loader rejects each file with a message naming the rule.
+tests/loader/test_safetensors.cpp checks the loader rejects each file with a message naming the rule.
 
 Usage: /usr/bin/python3 tools/make_malformed.py   (stdlib only; rewrites the whole directory's .safetensors)
 """
@@ -47,7 +47,7 @@ GOOD = tensor("F32", [4], 0, 16)
 
 def valid_mixed() -> bytes:
     """F32/F16/BF16/U8 tensors, a rank-0 and two zero-size tensors, and metadata. The header lists the names
-    in an order different from the data order, so readers must sort by offset. tests/test_safetensors.cpp
+    in an order different from the data order, so readers must sort by offset. tests/loader/test_safetensors.cpp
     checks these exact values."""
     f32_data = f32(1.0, -2.5, 0.15625, 65504.0)
     # 1, -2, smallest subnormal 2^-24, largest subnormal 1023*2^-24, +inf, -inf, quiet nan, -0, 65504.
@@ -153,7 +153,7 @@ def main() -> None:
     for stale in OUT_DIR.glob("*.safetensors"):
         stale.unlink()
     lines = ["# Malformed (and a few valid) safetensors files", "",
-             "Written by `tools/make_malformed.py` (do not edit by hand); `tests/test_safetensors.cpp` checks that",
+             "Written by `tools/make_malformed.py` (do not edit by hand); `tests/loader/test_safetensors.cpp` checks that",
              "the loader rejects each malformed file with a message naming the file and the rule.", "",
              "| file | rule it breaks |", "|---|---|"]
     for name, rule, content in CASES:

@@ -54,6 +54,7 @@ void bind_config(py::module_& module) {
   py::class_<ModelConfig>(module, "ModelConfig",
                           "The model's sizes and constants, as stored in the checkpoint (read-only).")
       .def_readonly("format_version", &ModelConfig::format_version)
+      .def_readonly("frame_encoder", &ModelConfig::frame_encoder, "the frame encoder's architecture")
       .def_readonly("image_size", &ModelConfig::image_size)
       .def_readonly("patch_size", &ModelConfig::patch_size)
       .def_property_readonly("image_mean", [](const ModelConfig& c) { return as_tuple(c.image_mean); }, "RGB")

@@ -18,7 +18,7 @@ import cv2
 import numpy as np
 import pytest
 
-ROOT = pathlib.Path(__file__).resolve().parents[2]
+ROOT = pathlib.Path(__file__).resolve().parents[3]
 BUILD = pathlib.Path(os.environ.get("RARM_BUILD_DIR", ROOT / "build"))
 RARM = BUILD / "cli" / "rarm"
 MODEL = ROOT / "tests" / "data" / "tiny_model.safetensors"

@@ -14,7 +14,7 @@ import pytest
 rarm = pytest.importorskip("rarm", reason="the rarm extension is not built (cmake -DRARM_BUILD_PYTHON=ON)")
 cv2 = pytest.importorskip("cv2")
 
-MODEL_PATH = pathlib.Path(__file__).resolve().parents[1] / "data" / "tiny_model.safetensors"
+MODEL_PATH = pathlib.Path(__file__).resolve().parents[2] / "data" / "tiny_model.safetensors"
 H, W = 48, 64
 
 

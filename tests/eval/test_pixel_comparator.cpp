@@ -14,7 +14,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "evaluation.h"
-#include "moving_square.h"
+#include "testutil/moving_square.h"
 #include "model_comparator.h"
 #include "pixel_comparator.h"
 #include "pixel_features.h"

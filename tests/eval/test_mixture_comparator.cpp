@@ -9,7 +9,7 @@
 #include <gtest/gtest.h>
 
 #include "mixture_comparator.h"
-#include "moving_square.h"
+#include "testutil/moving_square.h"
 #include "pixel_comparator.h"
 #include "rarm/error.h"
 

@@ -7,7 +7,7 @@ import pytest
 
 rarm = pytest.importorskip("rarm", reason="the rarm extension is not built (cmake -DRARM_BUILD_PYTHON=ON)")
 
-MODEL_PATH = pathlib.Path(__file__).resolve().parents[1] / "data" / "tiny_model.safetensors"
+MODEL_PATH = pathlib.Path(__file__).resolve().parents[2] / "data" / "tiny_model.safetensors"
 H, W, SIZE = 40, 56, 10
 AUTORESET_REWARD = 5.0  # gymnasium gives 0 on an auto-reset step; anything else shows if it leaks through
 

@@ -25,7 +25,7 @@ HEAD_DIM, MLP = D // HEADS, 4 * D
 # The official checkpoints' periods (dinov3.md §1.3): 100^(j/16) rounded to bfloat16.
 BF16_PERIODS = [1.0, 1.3359375, 1.78125, 2.375, 3.15625, 4.21875, 5.625, 7.5, 10.0, 13.3125, 17.75, 23.75,
                 31.625, 42.25, 56.25, 75.0]
-CONVERTER = pathlib.Path(__file__).resolve().parents[2] / "tools/convert_dinov3.py"
+CONVERTER = pathlib.Path(__file__).resolve().parents[3] / "tools/convert_dinov3.py"
 
 
 def fp32_periods() -> torch.Tensor:

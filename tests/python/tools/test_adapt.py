@@ -10,8 +10,8 @@ import numpy as np
 
 from rarm_ref import checkpoint, safetensors_io
 
-TOOLS = pathlib.Path(__file__).resolve().parents[2] / "tools"
-TINY_MODEL = pathlib.Path(__file__).resolve().parents[1] / "data/tiny_model.safetensors"
+TOOLS = pathlib.Path(__file__).resolve().parents[3] / "tools"
+TINY_MODEL = pathlib.Path(__file__).resolve().parents[2] / "data/tiny_model.safetensors"
 
 
 def write_square_video(folder: pathlib.Path, frames: int, colour, start: int) -> None:

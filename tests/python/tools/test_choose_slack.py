@@ -14,8 +14,8 @@ import pytest
 from rarm_ref import checkpoint, safetensors_io
 from test_adapt import write_video_folder
 
-TOOLS = pathlib.Path(__file__).resolve().parents[2] / "tools"
-TINY_MODEL = pathlib.Path(__file__).resolve().parents[1] / "data/tiny_model.safetensors"
+TOOLS = pathlib.Path(__file__).resolve().parents[3] / "tools"
+TINY_MODEL = pathlib.Path(__file__).resolve().parents[2] / "data/tiny_model.safetensors"
 RARM = pathlib.Path(os.environ.get("RARM_BUILD_DIR", TOOLS.parent / "build")).resolve() / "cli" / "rarm"
 pytestmark = pytest.mark.skipif(not RARM.exists(), reason=f"{RARM} is not built")
 

@@ -6,7 +6,7 @@
 
 #include <gtest/gtest.h>
 
-#include "moving_square.h"
+#include "testutil/moving_square.h"
 #include "pixel_comparator.h"
 #include "rarm/error.h"
 #include "slack_choice.h"

@@ -9,7 +9,7 @@
 
 #include "matched_comparator.h"
 #include "model_comparator.h"
-#include "moving_square.h"
+#include "testutil/moving_square.h"
 #include "rarm/colour_match.h"
 #include "rarm/error.h"
 

@@ -21,7 +21,7 @@ from train.sampler import (ANCHOR, DISJOINT, POSITIVE, REVERSED, STILL, ClipSamp
                            min_frames)
 from train.videos import load_videos
 
-TOOLS = pathlib.Path(__file__).resolve().parents[2] / "tools"
+TOOLS = pathlib.Path(__file__).resolve().parents[3] / "tools"
 CFG = make_tiny_model.TINY
 # No crop, no jitter: clips are the frames themselves, so roles can be checked against frame indices.
 PLAIN = dataclasses.replace(SamplerConfig(), crop_scale=(1.0, 1.0), crop_ratio=(1.0, 1.0), jitter=0.0,

@@ -15,7 +15,7 @@ import sys
 import numpy as np
 import pytest
 
-ROOT = pathlib.Path(__file__).resolve().parents[2]
+ROOT = pathlib.Path(__file__).resolve().parents[3]
 PEERS = ROOT / "bench" / "peers"
 MODEL = ROOT / "tests" / "data" / "tiny_model.safetensors"
 sys.path.insert(0, str(PEERS))

@@ -16,7 +16,7 @@ from rarm_ref.model import RarmModel
 from rarm_ref.synthetic import offset_and_amplitude, synthetic_tensor
 from rarm_ref.tensor_table import tensor_table
 
-DATA = pathlib.Path(__file__).resolve().parents[1] / "data"
+DATA = pathlib.Path(__file__).resolve().parents[2] / "data"
 
 
 @pytest.mark.parametrize("cfg", [
