@@ -47,18 +47,15 @@ class RewardWrapper:
     - Once an episode has ended (terminated, truncated or done), ``step`` raises RuntimeError until
       ``reset`` is called, so no session ever mixes two episodes; so does ``step`` before the first reset.
 
-    The session options (``score_every``, ``mode``, ``track_pace``, ``match_colour``, ``align_view``,
-    ``threads``) are RewardSession's.
+    Every other keyword argument (``score_every``, ``mode``, ``track_pace``, ``threads``, ...) goes to
+    RewardSession as it is.
     Attributes the wrapper does not define are looked up on ``env``.
     """
 
     def __init__(self, env: Any, reference: Reference, *, frame_fn: Optional[FrameFn] = None,
-                 bgr: bool = False, keep_env_reward: bool = True, score_every: int = 1, mode: str = "binary",
-                 track_pace: float = 0.0, match_colour: bool = False, align_view: bool = False,
-                 threads: int = 1) -> None:
+                 bgr: bool = False, keep_env_reward: bool = True, **session_options: Any) -> None:
         self.env = env
-        self.session = RewardSession(reference, score_every=score_every, mode=mode, track_pace=track_pace,
-                                     match_colour=match_colour, align_view=align_view, threads=threads)
+        self.session = RewardSession(reference, **session_options)
         self._frame_fn = frame_fn or _render
         self._bgr = bgr
         self._keep_env_reward = keep_env_reward
@@ -125,22 +122,19 @@ class VectorRewardWrapper:
       auto-reset steps) and, with ``keep_env_reward``, ``env_reward`` (the env's rewards); each with
       gymnasium's ``_``-prefixed mask, all True.
 
-    ``score_every``, ``mode``, ``track_pace``, ``match_colour`` and ``align_view`` are RewardSession's.
-    ``threads`` is the thread count of each ``push_batch``; the sessions compute only inside it.
+    ``threads`` is the thread count of each ``push_batch``; the sessions compute only inside it. Every other
+    keyword argument (``score_every``, ``mode``, ``track_pace``, ...) goes to each RewardSession as it is.
     """
 
     def __init__(self, envs: Any, reference: Reference, *, frame_fn: Optional[FrameFn] = None,
-                 bgr: bool = False, keep_env_reward: bool = True, score_every: int = 1, mode: str = "binary",
-                 track_pace: float = 0.0, match_colour: bool = False, align_view: bool = False,
-                 threads: int = 1) -> None:
+                 bgr: bool = False, keep_env_reward: bool = True, threads: int = 1,
+                 **session_options: Any) -> None:
         autoreset = getattr(envs, "metadata", {}).get("autoreset_mode")
         if autoreset is not None and getattr(autoreset, "name", str(autoreset)).upper() != "NEXT_STEP":
             raise ValueError(f"VectorRewardWrapper needs autoreset mode NEXT_STEP, the env uses {autoreset}")
         self.envs = envs
         self.num_envs = int(envs.num_envs)
-        self.sessions = [RewardSession(reference, score_every=score_every, mode=mode, track_pace=track_pace,
-                                       match_colour=match_colour, align_view=align_view)
-                         for _ in range(self.num_envs)]
+        self.sessions = [RewardSession(reference, **session_options) for _ in range(self.num_envs)]
         self._frame_fn = frame_fn or _render
         self._bgr = bgr
         self._keep_env_reward = keep_env_reward

@@ -135,6 +135,10 @@ def test_session_options_reach_every_wrapper_session(reference):
     vector = rarm.VectorRewardWrapper(FakeVectorEnv(LENGTHS), reference, **options)
     for session in [wrapper.session, *vector.sessions]:
         assert (session.track_pace, session.match_colour, session.align_view) == (2.0, True, True)
+    keep = rarm.RewardWrapper(FakeEnv(5), reference, keep_scores=True)  # any session option passes through
+    assert keep.session.keep_scores
+    with pytest.raises(TypeError):
+        rarm.RewardWrapper(FakeEnv(5), reference, no_such_option=1)
 
 
 def test_reset_returns_the_env_result(reference):
