@@ -82,19 +82,9 @@ Mat VitEncoder::finish(const Mat& tokens) const {
 }
 
 Mat VitEncoder::encode(const float* pixels, ThreadPool& pool) const {
-  return std::move(encode_batch({pixels}, pool).front());
-}
-
-std::vector<Mat> VitEncoder::encode_batch(const std::vector<const float*>& pixels,
-                                          ThreadPool& pool) const {
-  const int64_t L = config_.prefix_tokens() + config_.patch_count();
   Mat tokens;
-  run(pixels.data(), static_cast<int>(pixels.size()), tokens, pool);
-  std::vector<Mat> out;
-  for (size_t f = 0; f < pixels.size(); ++f) {
-    out.emplace_back(tokens.middleRows(f * L + config_.prefix_tokens(), config_.patch_count()));
-  }
-  return out;
+  run(&pixels, 1, tokens, pool);
+  return tokens.bottomRows(config_.patch_count());
 }
 
 void VitEncoder::encode_pooled(const float* const* pixels, int frames, Mat* pooled, ThreadPool& pool) const {

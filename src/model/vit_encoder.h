@@ -27,9 +27,6 @@ class VitEncoder final : public FrameEncoder {
   Mat finish(const Mat& tokens) const;
   /// embed → every block → finish.
   Mat encode(const float* pixels, ThreadPool& pool) const;
-  /// Several frames at once: the blocks run on all their tokens together (larger GEMMs, more parallel
-  /// work); each frame's result is bit-identical to `encode` of that frame alone.
-  std::vector<Mat> encode_batch(const std::vector<const float*>& pixels, ThreadPool& pool) const;
   /// The encoder and the spatial pooling (docs/design.md) of `frames` frames as one batch.
   void encode_pooled(const float* const* pixels, int frames, Mat* pooled, ThreadPool& pool) const override;
 

@@ -12,14 +12,6 @@
 #include "util/impl_access.h"
 
 namespace rarm {
-namespace detail {
-
-QueryClip encode_query_clip(const ModelImpl& model, const std::vector<const Mat*>& pooled_frames,
-                            ThreadPool& pool) {
-  return model.comparator.query(model.clip_encoder.encode(pooled_frames, pool), pool);
-}
-
-}  // namespace detail
 
 std::shared_ptr<const Reference> Reference::from_frames(std::shared_ptr<const Model> model,
                                                         const std::vector<FrameView>& frames,

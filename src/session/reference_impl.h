@@ -35,8 +35,4 @@ inline int64_t clip_frame(int64_t last, int t, int clip_length, int stride) {
   return last - static_cast<int64_t>(clip_length - 1 - t) * stride;
 }
 
-/// Clip representation → Q(X) for scoring against a reference.
-QueryClip encode_query_clip(const ModelImpl& model, const std::vector<const Mat*>& pooled_frames,
-                            ThreadPool& pool);
-
 }  // namespace rarm::detail
