@@ -79,8 +79,7 @@ int run_demo(const std::vector<std::string>& argv) {
   RolloutSettings rollout;
   rollout.options.mode = parse_reward_mode(args.get("mode", "binary"));
   rollout.options.track_pace = track_pace(args);
-  rollout.options.match_colour = args.has("match-colour");
-  rollout.options.align_view = args.has("align-view");
+  rollout.options.transforms = frame_transforms(args);
 
   ThreadPool pool(settings.threads);
   const auto reference = load_reference(settings, pool);

@@ -7,6 +7,8 @@
 #include <thread>
 
 #include "progress_bar.h"
+#include "rarm/experimental/colour_match.h"
+#include "rarm/experimental/view_align.h"
 
 namespace rarm::cli {
 
@@ -93,14 +95,20 @@ ReferenceOptions reference_options(const ParsedArgs& args) {
   return options;
 }
 
+std::vector<std::shared_ptr<const FrameTransform>> frame_transforms(const ParsedArgs& args) {
+  std::vector<std::shared_ptr<const FrameTransform>> transforms;
+  if (args.has("align-view")) transforms.push_back(view_alignment());  // before colour matching
+  if (args.has("match-colour")) transforms.push_back(colour_matching());
+  return transforms;
+}
+
 RolloutSettings rollout_settings(const ParsedArgs& args) {
   RolloutSettings settings;
   settings.path = args.require("rollout");
   settings.options.mode = parse_reward_mode(args.get("mode", "binary"));
   settings.options.score_every = args.get_int("score-every", 1, 1);
   settings.options.track_pace = track_pace(args);
-  settings.options.match_colour = args.has("match-colour");
-  settings.options.align_view = args.has("align-view");
+  settings.options.transforms = frame_transforms(args);
   return settings;
 }
 

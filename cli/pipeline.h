@@ -43,6 +43,9 @@ int thread_count(const ParsedArgs& args);
 /// Throws UsageError for a malformed value.
 ReferenceOptions reference_options(const ParsedArgs& args);
 
+/// The frame transforms --align-view and --match-colour ask for, in the order they apply.
+std::vector<std::shared_ptr<const FrameTransform>> frame_transforms(const ParsedArgs& args);
+
 /// What add_rollout_options' options ask for.
 struct RolloutSettings {
   std::string path;

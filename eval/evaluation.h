@@ -38,7 +38,7 @@ struct EvalOptions {
   /// the same either way.
   double track_pace = 0.0;
   /// Align every rollout to each reference's view, and/or colour-match it, before any comparator scores it, as
-  /// SessionOptions::align_view and match_colour do (matched_comparator.h). With several references
+  /// the view_alignment() and colour_matching() session transforms do (matched_comparator.h). With several references
   /// (rotation) each rollout is then scored once per reference.
   bool align_view = false;
   bool match_colour = false;

@@ -3,8 +3,8 @@
 
 #include <optional>
 
-#include "rarm/colour_match.h"
-#include "rarm/view_align.h"
+#include "rarm/experimental/colour_match.h"
+#include "rarm/experimental/view_align.h"
 
 namespace rarm::eval {
 namespace {

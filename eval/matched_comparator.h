@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
-// A comparator whose rollouts are first aligned to each reference's view (rarm/view_align.h) and/or
-// colour-matched to it (rarm/colour_match.h), as a RewardSession with SessionOptions::align_view and
-// match_colour treats them; for `rarm eval --align-view` and `--match-colour`.
+// A comparator whose rollouts are first aligned to each reference's view (rarm/experimental/view_align.h) and/or
+// colour-matched to it (rarm/experimental/colour_match.h), as a RewardSession with the view_alignment() and
+// colour_matching() transforms treats them; for `rarm eval --align-view` and `--match-colour`.
 #pragma once
 
 #include "comparator.h"

@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "model_comparator.h"
+#include "rarm/experimental/focus.h"
 
 #include <algorithm>
 #include <iterator>
@@ -48,10 +49,10 @@ class ModelScorer : public RolloutScorer {
     std::vector<std::pair<FocusWindow, std::vector<std::vector<float>>>> encodings;
     std::vector<std::vector<Step>> out;
     for (const auto& reference : references_) {
-      auto same_window = [&](const auto& e) { return e.first == reference->focus(); };
+      auto same_window = [&](const auto& e) { return e.first == reference_focus(*reference); };
       auto found = std::find_if(encodings.begin(), encodings.end(), same_window);
       if (found == encodings.end()) {
-        encodings.emplace_back(reference->focus(), encode(reference->model(), reference->focus(), views, pool_));
+        encodings.emplace_back(reference_focus(*reference), encode(reference->model(), reference_focus(*reference), views, pool_));
         found = std::prev(encodings.end());
       }
       RewardSession session(reference, session_options_);

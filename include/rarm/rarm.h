@@ -15,13 +15,13 @@
 // Errors are rarm::Error exceptions naming the file, tensor, shape or frame involved.
 #pragma once
 
-#include "rarm/colour_match.h"
 #include "rarm/config.h"
 #include "rarm/error.h"
 #include "rarm/frame.h"
 #include "rarm/model.h"
 #include "rarm/progress_gate.h"
 #include "rarm/reference.h"
+#include "rarm/score_source.h"
 #include "rarm/session.h"
 #include "rarm/thread_pool.h"
 #include "rarm/version.h"

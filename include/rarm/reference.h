@@ -9,14 +9,11 @@
 #include <string>
 #include <vector>
 
-#include "rarm/colour_match.h"
 #include "rarm/config.h"
-#include "rarm/focus.h"
 #include "rarm/frame.h"
 #include "rarm/model.h"
 #include "rarm/thread_pool.h"
 #include "rarm/video.h"
-#include "rarm/view_align.h"
 
 namespace rarm {
 
@@ -85,14 +82,6 @@ class Reference {
   float score_spread() const noexcept;
   /// g(r_i, r_j) for all i, j, row-major M×M (row = query clip).
   const std::vector<float>& self_scores() const noexcept;
-  /// Colour statistics of the first frame, which SessionOptions::match_colour matches rollouts to.
-  const ColourStats& first_frame_colour() const noexcept;
-  /// The first frame and the still view, which SessionOptions::align_view aligns rollouts to.
-  const ViewTemplate& view_template() const noexcept;
-  /// The part of every frame the model sees: the whole frame unless made with `focus`. Sessions crop their
-  /// frames to it after any view alignment and colour matching; tokens given to `push_encoded` must be of
-  /// frames cropped to it.
-  const FocusWindow& focus() const noexcept;
 
  private:
   friend struct detail::ImplAccess;

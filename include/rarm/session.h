@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "rarm/frame.h"
+#include "rarm/frame_transform.h"
 #include "rarm/reference.h"
 #include "rarm/score_source.h"
 #include "rarm/thread_pool.h"
@@ -37,17 +38,11 @@ struct SessionOptions {
   /// forwards or backwards (so a rollout played backwards is followed backwards). The gate, progress and
   /// rewards then work on that j* as before.
   double track_pace = 0.0;
-  /// Beyond the paper, off by default: colour-match every frame of an episode to the reference
-  /// (colour_match.h), with the gain and offset that give the episode's first frame the reference's first
-  /// frame's per-channel mean and spread. For a change of light or white balance between the demonstration
-  /// and the rollouts. It needs the frames themselves, so `push_encoded` refuses it.
-  bool match_colour = false;
-  /// Beyond the paper, off by default: align every frame of an episode to the reference's view
-  /// (view_align.h), with the perspective map under which the episode's first frame best correlates with the
-  /// reference's first frame over what the demonstration keeps still, where that map clearly improves their
-  /// correlation. For a camera moved a little between the demonstration and the rollouts. Applied before
-  /// colour matching; `push_encoded` refuses it, and a reference with too little still view is refused.
-  bool align_view = false;
+  /// Changes of every frame before the model sees it, applied in this order, each set from the episode's first
+  /// frame (frame_transform.h); none by default. The options beyond the paper that are frame transforms live in
+  /// rarm/experimental/: view alignment (`view_alignment()`) and colour matching (`colour_matching()`). They need
+  /// the frames themselves, so `push_encoded` refuses a session with any.
+  std::vector<std::shared_ptr<const FrameTransform>> transforms;
   /// Fill `Step::scores` with the whole score row g(c_t, r_·) at every scored step.
   bool keep_scores = false;
   /// Threads of the session's own pool (ignored when `pool` is set).
@@ -81,7 +76,7 @@ class RewardSession {
   explicit RewardSession(std::shared_ptr<const Reference> reference, const SessionOptions& options = {});
   /// A session whose score rows come from `source` (score_source.h) instead of a Reference's model: the same
   /// schedule, blank-frame rule, gate and rewards. `push` and `push_all` take frames as they are:
-  /// `match_colour`, `align_view`, `push_encoded` and `push_batch` need a Reference and are refused.
+  /// `transforms`, `push_encoded` and `push_batch` need a Reference and are refused.
   explicit RewardSession(std::shared_ptr<const ScoreSource> source, const SessionOptions& options = {});
   ~RewardSession();
   RewardSession(RewardSession&&) noexcept;
@@ -97,8 +92,9 @@ class RewardSession {
   /// Adds the next frame as its pooled tokens (G²·D floats from `Model::encode_frame(s)` of this session's
   /// model) and returns the Step that pushing the frame itself gives: one camera stream scored against
   /// several references of one model is then encoded once. Encode the frame cropped to the reference's
-  /// focus (`reference->focus().crop(frame)`), as push() does. A vector of the wrong size, or holding NaN or
-  /// ±Inf, is rejected (rarm::Error naming the frame and the value) and leaves the session as it was.
+  /// focus (`reference_focus(*reference).crop(frame)`, rarm/experimental/focus.h), as push() does. A vector of
+  /// the wrong size, or holding NaN or ±Inf, is rejected (rarm::Error naming the frame and the value) and
+  /// leaves the session as it was.
   /// Tokens carry no pixels: the blank-frame rule of push() (is_blank_frame) cannot apply to them.
   Step push_encoded(const std::vector<float>& pooled_frame);
   /// Starts a new episode: progress 0, frame history cleared. The reference stays.
@@ -114,9 +110,8 @@ class RewardSession {
   /// Frames of this episode that went through the encoder, or came encoded, and that a scored clip uses.
   int64_t frames_encoded() const noexcept;
   const SessionOptions& options() const noexcept;
-  /// With `align_view`, the map this episode's first frame set (moves() false where the view is kept as it
-  /// was); null before the episode's first frame or without `align_view`.
-  const ViewAlignment* view_alignment() const noexcept;
+  /// The episode state of `options().transforms[i]`; null before the episode's first frame or past the last.
+  const FrameTransform::Episode* transform_state(size_t i) const noexcept;
   /// The Reference of a session made on one; a session on a ScoreSource has none (reference_ptr() is null,
   /// and reference() must not be called).
   const Reference& reference() const noexcept;

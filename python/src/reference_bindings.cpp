@@ -19,6 +19,8 @@
 #include "rarm/model.h"
 #include "rarm/reference.h"
 #include "rarm/video.h"
+#include "rarm/experimental/focus.h"
+#include "rarm/experimental/view_align.h"
 
 namespace py = pybind11;
 
@@ -180,12 +182,12 @@ void bind_reference(py::module_& module) {
           },
           "g(r_i, r_j), float32 (M, M), row = query clip.")
       .def_property_readonly(
-          "still_share", [](const Reference& r) { return r.view_template().still_share(); },
+          "still_share", [](const Reference& r) { return reference_view(r).still_share(); },
           "Share of the view that no frame changes by more than 3 grey levels: what align_view compares.")
       .def_property_readonly(
           "focus",
           [](const Reference& r) {
-            const FocusWindow& w = r.focus();
+            const FocusWindow& w = reference_focus(r);
             return py::make_tuple(w.left, w.top, w.side);
           },
           "(left, top, side) of the square every frame is cropped to, in units of the frame's width and height; "

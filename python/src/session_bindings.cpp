@@ -16,6 +16,8 @@
 #include "bindings.h"
 #include "frames.h"
 #include "rarm/error.h"
+#include "rarm/experimental/colour_match.h"
+#include "rarm/experimental/view_align.h"
 #include "rarm/session.h"
 
 namespace py = pybind11;
@@ -26,11 +28,16 @@ namespace {
 // A RewardSession as Python holds it. Its calls run without the GIL, so two Python threads could otherwise
 // enter the same (not thread-safe) session at once; `in_use` turns that into an error.
 struct PySession {
-  PySession(std::shared_ptr<Reference> shared_reference, const SessionOptions& options)
-      : reference(shared_reference), session(std::move(shared_reference), options) {}
+  PySession(std::shared_ptr<Reference> shared_reference, const SessionOptions& options, bool aligns, bool matches)
+      : reference(shared_reference),
+        session(std::move(shared_reference), options),
+        align_view(aligns),
+        match_colour(matches) {}
 
   std::shared_ptr<Reference> reference;  // the Python-visible holder of session.reference()
   RewardSession session;
+  bool align_view;    // the experimental transforms the session was given, as Python names them
+  bool match_colour;
   std::atomic<bool> in_use{false};
 };
 
@@ -141,11 +148,11 @@ void bind_session(py::module_& module) {
              options.score_every = score_every;
              options.mode = parse_reward_mode(mode);
              options.track_pace = track_pace;
-             options.match_colour = match_colour;
-             options.align_view = align_view;
+             if (align_view) options.transforms.push_back(view_alignment());  // before colour matching
+             if (match_colour) options.transforms.push_back(colour_matching());
              options.keep_scores = keep_scores;
              options.n_threads = threads;
-             return std::make_unique<PySession>(std::move(reference), options);
+             return std::make_unique<PySession>(std::move(reference), options, align_view, match_colour);
            }),
            py::arg("reference"), py::kw_only(), py::arg("score_every") = 1, py::arg("mode") = "binary",
            py::arg("track_pace") = 0.0, py::arg("match_colour") = false, py::arg("align_view") = false,
@@ -223,7 +230,7 @@ void bind_session(py::module_& module) {
           "view_alignment",
           [](PySession& s) -> py::object {
             const ExclusiveUse exclusive({&s});
-            const ViewAlignment* alignment = s.session.view_alignment();
+            const ViewAlignment* alignment = view_alignment_of(s.session);
             if (!alignment) return py::none();
             py::dict out;
             out["moves"] = alignment->moves();
@@ -242,16 +249,16 @@ void bind_session(py::module_& module) {
       .def_property_readonly("mode", [](const PySession& s) { return reward_mode_name(options_of(s).mode); })
       .def_property_readonly("score_every", [](const PySession& s) { return options_of(s).score_every; })
       .def_property_readonly("track_pace", [](const PySession& s) { return options_of(s).track_pace; })
-      .def_property_readonly("match_colour", [](const PySession& s) { return options_of(s).match_colour; })
-      .def_property_readonly("align_view", [](const PySession& s) { return options_of(s).align_view; })
+      .def_property_readonly("match_colour", [](const PySession& s) { return s.match_colour; })
+      .def_property_readonly("align_view", [](const PySession& s) { return s.align_view; })
       .def_property_readonly("keep_scores", [](const PySession& s) { return options_of(s).keep_scores; })
       .def_property_readonly("threads", [](const PySession& s) { return options_of(s).n_threads; })
       .def("__repr__", [](const PySession& s) {  // options only: the state may be changing in another thread
         std::ostringstream text;
         text << "rarm.RewardSession(mode=" << reward_mode_name(options_of(s).mode)
              << ", score_every=" << options_of(s).score_every << ", track_pace=" << options_of(s).track_pace
-             << ", match_colour=" << (options_of(s).match_colour ? "True" : "False")
-             << ", align_view=" << (options_of(s).align_view ? "True" : "False") << ")";
+             << ", match_colour=" << (s.match_colour ? "True" : "False")
+             << ", align_view=" << (s.align_view ? "True" : "False") << ")";
         return text.str();
       });
 }

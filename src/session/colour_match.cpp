@@ -1,8 +1,10 @@
 // SPDX-License-Identifier: Apache-2.0
-#include "rarm/colour_match.h"
+#include "rarm/experimental/colour_match.h"
 
 #include <algorithm>
 #include <cmath>
+#include <memory>
+#include <optional>
 
 #include "util/check.h"
 
@@ -75,5 +77,34 @@ FrameView ColourMatch::apply(const FrameView& frame, std::vector<uint8_t>& out) 
   }
   return FrameView{out.data(), frame.width, frame.height, 0, frame.format};
 }
+
+namespace {
+
+class ColourMatching final : public FrameTransform {
+ public:
+  class Episode final : public FrameTransform::Episode {
+   public:
+    explicit Episode(const ColourStats& reference) : reference_(reference) {}
+    void start(const FrameView& first_frame) override {
+      match_.emplace(colour_stats(first_frame), reference_, "the episode's first frame", "the reference's first frame");
+    }
+    FrameView apply(const FrameView& frame, std::vector<uint8_t>& buffer) const override {
+      return match_->apply(frame, buffer);
+    }
+
+   private:
+    const ColourStats& reference_;  // the Reference outlives its sessions
+    std::optional<ColourMatch> match_;
+  };
+
+  std::unique_ptr<FrameTransform::Episode> open(const Reference& reference) const override {
+    check_colour_spread(reference_colour(reference), "the reference's first frame");
+    return std::make_unique<Episode>(reference_colour(reference));
+  }
+};
+
+}  // namespace
+
+std::shared_ptr<const FrameTransform> colour_matching() { return std::make_shared<const ColourMatching>(); }
 
 }  // namespace rarm

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: Apache-2.0
-#include "rarm/focus.h"
+#include "rarm/experimental/focus.h"
 
 #include <algorithm>
 #include <cmath>

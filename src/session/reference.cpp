@@ -121,8 +121,10 @@ const std::vector<float>& Reference::thresholds() const noexcept { return impl_-
 float Reference::slack() const noexcept { return impl_->gate.slack; }
 float Reference::score_spread() const noexcept { return impl_->gate.score_spread; }
 const std::vector<float>& Reference::self_scores() const noexcept { return impl_->self_scores; }
-const ColourStats& Reference::first_frame_colour() const noexcept { return impl_->first_frame_colour; }
-const ViewTemplate& Reference::view_template() const noexcept { return *impl_->view; }
-const FocusWindow& Reference::focus() const noexcept { return impl_->focus; }
+const ColourStats& reference_colour(const Reference& reference) noexcept {
+  return detail::impl_of(reference).first_frame_colour;
+}
+const ViewTemplate& reference_view(const Reference& reference) noexcept { return *detail::impl_of(reference).view; }
+const FocusWindow& reference_focus(const Reference& reference) noexcept { return detail::impl_of(reference).focus; }
 
 }  // namespace rarm

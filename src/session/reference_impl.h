@@ -8,6 +8,9 @@
 
 #include "model/comparator.h"
 #include "model/model_impl.h"
+#include "rarm/experimental/colour_match.h"
+#include "rarm/experimental/focus.h"
+#include "rarm/experimental/view_align.h"
 #include "rarm/progress_gate.h"
 #include "rarm/reference.h"
 #include "util/impl_access.h"

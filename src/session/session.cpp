@@ -6,6 +6,7 @@
 #include <set>
 
 #include "model/preprocess.h"
+#include "rarm/experimental/focus.h"
 #include "rarm/progress_gate.h"
 #include "rarm/score_source.h"
 #include "session/reference_impl.h"
@@ -45,11 +46,10 @@ struct RewardSession::State {
   std::vector<PairScratch> pair_scratch;
   std::vector<float> encoding;  // the source's encoding of the frame being pushed
   std::vector<const std::vector<float>*> encoded_clip;
-  // With options.align_view and options.match_colour: this episode's view alignment and colour match, set
-  // from its first frame; the aligned frame when both are on, and the frame as encoded.
-  std::optional<ViewAlignment> view;
-  std::optional<ColourMatch> colour;
-  std::vector<uint8_t> aligned;
+  // One state per options.transforms entry, set from each episode's first frame; the frames between two
+  // transforms, and the frame as encoded.
+  std::vector<std::unique_ptr<FrameTransform::Episode>> transforms;
+  std::vector<std::vector<uint8_t>> between;
   std::vector<uint8_t> matched;
 
   State(std::shared_ptr<const Reference> ref, const SessionOptions& opts)
@@ -63,9 +63,12 @@ struct RewardSession::State {
         pixels(3 * static_cast<size_t>(config().image_size) * config().image_size) {
     for (const ReferenceClip& r : this->ref().clips) refs.push_back(&r);
     clip.reserve(clip_length);
-    // A reference that cannot be matched to is refused now rather than at the first frame.
-    if (opts.match_colour) check_colour_spread(reference_colour(), kReferenceFrame);
-    if (opts.align_view) reference->view_template().check_alignable();
+    // A reference a transform cannot work with is refused now rather than at the first frame.
+    for (size_t i = 0; i < opts.transforms.size(); ++i) {
+      RARM_CHECK(opts.transforms[i] != nullptr, ErrorCode::kArgument, "SessionOptions::transforms[", i, "] is null");
+      transforms.push_back(opts.transforms[i]->open(*reference));
+    }
+    between.resize(transforms.size());
   }
 
   State(std::shared_ptr<const ScoreSource> src, const SessionOptions& opts)
@@ -78,36 +81,27 @@ struct RewardSession::State {
         kept(static_cast<size_t>(span() + 1)) {
     RARM_CHECK(clip_length >= 1 && frame_stride >= 1, ErrorCode::kArgument,
                "a ScoreSource needs clip_length and frame_stride >= 1, got ", clip_length, " and ", frame_stride);
-    RARM_CHECK(!transforms_frames(), ErrorCode::kArgument,
-               "match_colour and align_view need a Reference: a session on a ScoreSource takes its frames as they are");
+    RARM_CHECK(opts.transforms.empty(), ErrorCode::kArgument,
+               "frame transforms need a Reference: a session on a ScoreSource takes its frames as they are");
     encoded_clip.reserve(clip_length);
   }
 
-  static constexpr const char* kReferenceFrame = "the reference's first frame";
-  static constexpr const char* kEpisodeFrame = "the episode's first frame";
-  const ColourStats& reference_colour() const { return reference->first_frame_colour(); }
-
   // Whether frames are changed before they are encoded.
-  bool transforms_frames() const { return options.align_view || options.match_colour; }
+  bool transforms_frames() const { return !transforms.empty(); }
 
-  // Frame t = frames_seen + offset as the session encodes it: aligned, then colour-matched, into `buffer` as
-  // the options ask, the maps being (re)set from the episode's first frame, and cropped to the reference's
-  // focus. Throws, naming the frame, when that one is flat.
+  // Frame t = frames_seen + offset as the session encodes it: through the transforms in order, the last one
+  // into `buffer`, each (re)set from the episode's first frame, then cropped to the reference's focus. Throws,
+  // naming the frame, when a transform cannot be set from it.
   FrameView as_encoded(const FrameView& frame, int64_t offset, std::vector<uint8_t>& buffer) {
-    return reference->focus().crop(transformed(frame, offset, buffer));
+    return reference_focus(*reference).crop(transformed(frame, offset, buffer));
   }
 
   FrameView transformed(const FrameView& frame, int64_t offset, std::vector<uint8_t>& buffer) {
-    if (!transforms_frames()) return frame;
     const bool first = frames_seen + offset == 0;
     FrameView out = frame;
-    if (options.align_view) {
-      if (first) view.emplace(AlignmentImage(frame), reference->view_template(), kEpisodeFrame);
-      out = view->apply(out, options.match_colour ? aligned : buffer);
-    }
-    if (options.match_colour) {
-      if (first) colour.emplace(colour_stats(out), reference_colour(), kEpisodeFrame, kReferenceFrame);
-      out = colour->apply(out, buffer);
+    for (size_t i = 0; i < transforms.size(); ++i) {
+      if (first) transforms[i]->start(out);
+      out = transforms[i]->apply(out, i + 1 < transforms.size() ? between[i] : buffer);
     }
     return out;
   }
@@ -245,8 +239,8 @@ Step RewardSession::push_encoded(const std::vector<float>& pooled_frame) {
   State& s = *state_;
   RARM_CHECK(!s.source, ErrorCode::kArgument,
              "push_encoded takes a model's tokens: use push() on a session on a ScoreSource");
-  RARM_CHECK(!s.transforms_frames(), ErrorCode::kArgument, "push_encoded gets encoded tokens, which cannot "
-             "be aligned or colour-matched: use push() or a session without align_view and match_colour");
+  RARM_CHECK(!s.transforms_frames(), ErrorCode::kArgument, "push_encoded gets encoded tokens, which frame "
+             "transforms cannot change: use push() or a session without transforms");
   // Kept, a non-finite value would make every clip it joins throw, blaming the checkpoint, until reset().
   const int dim = s.config().encoder_dim;
   for (size_t i = 0; i < pooled_frame.size(); ++i) {
@@ -361,8 +355,8 @@ float RewardSession::progress() const noexcept { return state_->gate.progress();
 int64_t RewardSession::frames_seen() const noexcept { return state_->frames_seen; }
 int64_t RewardSession::frames_encoded() const noexcept { return state_->frames_encoded; }
 const SessionOptions& RewardSession::options() const noexcept { return state_->options; }
-const ViewAlignment* RewardSession::view_alignment() const noexcept {
-  return state_->frames_seen > 0 && state_->view ? &*state_->view : nullptr;
+const FrameTransform::Episode* RewardSession::transform_state(size_t i) const noexcept {
+  return state_->frames_seen > 0 && i < state_->transforms.size() ? state_->transforms[i].get() : nullptr;
 }
 const Reference& RewardSession::reference() const noexcept { return *state_->reference; }
 const std::shared_ptr<const Reference>& RewardSession::reference_ptr() const noexcept {

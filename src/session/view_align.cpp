@@ -1,12 +1,15 @@
 // SPDX-License-Identifier: Apache-2.0
-#include "rarm/view_align.h"
+#include "rarm/experimental/view_align.h"
 
 #include <algorithm>
 #include <cmath>
+#include <memory>
+#include <optional>
 
 #include <opencv2/imgproc.hpp>
 #include <opencv2/video/tracking.hpp>
 
+#include "rarm/session.h"
 #include "util/check.h"
 
 namespace rarm {
@@ -181,6 +184,45 @@ FrameView ViewAlignment::apply(const FrameView& frame, std::vector<uint8_t>& out
     }
   }
   return FrameView{out.data(), frame.width, frame.height, 0, frame.format};
+}
+
+namespace {
+
+class ViewAlignmentTransform final : public FrameTransform {
+ public:
+  class Episode final : public FrameTransform::Episode {
+   public:
+    explicit Episode(const ViewTemplate& reference) : reference_(reference) {}
+    void start(const FrameView& first_frame) override {
+      alignment_.emplace(AlignmentImage(first_frame), reference_, "the episode's first frame");
+    }
+    FrameView apply(const FrameView& frame, std::vector<uint8_t>& buffer) const override {
+      return alignment_->apply(frame, buffer);
+    }
+    const ViewAlignment* alignment() const { return alignment_ ? &*alignment_ : nullptr; }
+
+   private:
+    const ViewTemplate& reference_;  // the Reference outlives its sessions
+    std::optional<ViewAlignment> alignment_;
+  };
+
+  std::unique_ptr<FrameTransform::Episode> open(const Reference& reference) const override {
+    reference_view(reference).check_alignable();
+    return std::make_unique<Episode>(reference_view(reference));
+  }
+};
+
+}  // namespace
+
+std::shared_ptr<const FrameTransform> view_alignment() { return std::make_shared<const ViewAlignmentTransform>(); }
+
+const ViewAlignment* view_alignment_of(const RewardSession& session) {
+  for (size_t i = 0; i < session.options().transforms.size(); ++i) {
+    if (const auto* episode = dynamic_cast<const ViewAlignmentTransform::Episode*>(session.transform_state(i))) {
+      return episode->alignment();
+    }
+  }
+  return nullptr;
 }
 
 }  // namespace rarm

@@ -21,6 +21,9 @@
 #include "rarm/error.h"
 #include "rarm/model.h"
 #include "rarm/session.h"
+#include "rarm/experimental/colour_match.h"
+#include "rarm/experimental/view_align.h"
+#include "rarm/experimental/focus.h"
 
 namespace rarm::eval {
 namespace {
@@ -256,7 +259,7 @@ TEST(PixelScoreSource, BlankFramesEarnNothingAndModelOnlyCallsAreRefused) {
   EXPECT_THROW(RewardSession::push_batch({&session}, {video[0].view()}, pool), Error);
   EXPECT_EQ(session.frames_seen(), 0);
   SessionOptions aligned;
-  aligned.align_view = true;
+  aligned.transforms.push_back(view_alignment());
   EXPECT_THROW(RewardSession(source, aligned), Error);
   EXPECT_THROW(RewardSession(std::shared_ptr<const ScoreSource>()), Error);
   EXPECT_THROW(pixel_score_source({video.begin(), video.begin() + kSpan}, clip_shape()), Error);

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: Apache-2.0
-// Colour matching (rarm/colour_match.h): the statistics, the map, its channel order, row strides and
+// Colour matching (rarm/experimental/colour_match.h): the statistics, the map, its channel order, row strides and
 // saturation, the errors, and `rarm eval`'s colour-matched comparator.
 #include <cmath>
 #include <string>
@@ -10,7 +10,7 @@
 #include "matched_comparator.h"
 #include "model_comparator.h"
 #include "testutil/moving_square.h"
-#include "rarm/colour_match.h"
+#include "rarm/experimental/colour_match.h"
 #include "rarm/error.h"
 
 namespace rarm {

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: Apache-2.0
-// Focus on the demonstration's work area (rarm/focus.h): the window around what moves, its least side, a
+// Focus on the demonstration's work area (rarm/experimental/focus.h): the window around what moves, its least side, a
 // demonstration that keeps still, cropping frames of any size and stride, and a focused reference and session
 // scoring exactly as an unfocused pair given the frames cropped by hand.
 #include <algorithm>
@@ -11,10 +11,12 @@
 
 #include "model_comparator.h"
 #include "rarm/error.h"
-#include "rarm/focus.h"
+#include "rarm/experimental/focus.h"
 #include "rarm/reference.h"
 #include "rarm/session.h"
 #include "rarm/video.h"
+#include "rarm/experimental/colour_match.h"
+#include "rarm/experimental/view_align.h"
 
 namespace rarm {
 namespace {
@@ -140,7 +142,7 @@ class FocusedSessionTest : public ::testing::Test {
     ReferenceOptions focusing;
     focusing.focus = true;
     focused_ = Reference::from_frames(model_, views(demonstration_), focusing);
-    window_ = focused_->focus();
+    window_ = reference_focus(*focused_);
     cropped_demonstration_ = cropped_copies(demonstration_, window_);
     by_hand_ = Reference::from_frames(model_, views(cropped_demonstration_));
     options_.keep_scores = true;
@@ -156,7 +158,7 @@ class FocusedSessionTest : public ::testing::Test {
 TEST_F(FocusedSessionTest, ScoresAsTheFramesCroppedByHand) {
   EXPECT_TRUE(window_ == window_of(demonstration_));
   EXPECT_FALSE(window_.whole_frame());
-  EXPECT_TRUE(Reference::from_frames(model_, views(demonstration_))->focus().whole_frame());
+  EXPECT_TRUE(reference_focus(*Reference::from_frames(model_, views(demonstration_))).whole_frame());
   EXPECT_EQ(focused_->self_scores(), by_hand_->self_scores());
 
   RewardSession reference_crop(by_hand_, options_);

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: Apache-2.0
-// View alignment (rarm/view_align.h): a known perspective map is found and undone, an unmoved view and a
+// View alignment (rarm/experimental/view_align.h): a known perspective map is found and undone, an unmoved view and a
 // rollout that starts otherwise where the demonstration moves are left alone, channel order and row strides,
 // the errors, the session's use of it and `rarm eval`'s aligned comparator.
 #include <algorithm>
@@ -15,7 +15,9 @@
 #include "rarm/error.h"
 #include "rarm/reference.h"
 #include "rarm/session.h"
-#include "rarm/view_align.h"
+#include "rarm/experimental/view_align.h"
+#include "rarm/experimental/colour_match.h"
+#include "rarm/experimental/focus.h"
 
 namespace rarm {
 namespace {
@@ -253,7 +255,7 @@ class AlignedSessionTest : public ::testing::Test {
     reference_ = Reference::from_frames(model_, views(clean_));
     plain_.keep_scores = true;
     aligning_ = plain_;
-    aligning_.align_view = true;
+    aligning_.transforms.push_back(view_alignment());
   }
   std::vector<Step> push_each(RewardSession& session, const std::vector<Image>& frames) {
     std::vector<Step> steps;
@@ -271,12 +273,12 @@ class AlignedSessionTest : public ::testing::Test {
 // it is pushed; a reset lets the next episode's first frame set a new alignment.
 TEST_F(AlignedSessionTest, AlignedReplayScoresAsTheReference) {
   RewardSession clean(reference_, plain_), unaligned(reference_, plain_), aligned(reference_, aligning_);
-  EXPECT_EQ(aligned.view_alignment(), nullptr);
+  EXPECT_EQ(view_alignment_of(aligned), nullptr);
   const std::vector<Step> expected = push_each(clean, clean_);
   const std::vector<Step> with = push_each(aligned, moved_);
-  ASSERT_NE(aligned.view_alignment(), nullptr);
-  EXPECT_TRUE(aligned.view_alignment()->moves());
-  EXPECT_EQ(clean.view_alignment(), nullptr);
+  ASSERT_NE(view_alignment_of(aligned), nullptr);
+  EXPECT_TRUE(view_alignment_of(aligned)->moves());
+  EXPECT_EQ(view_alignment_of(clean), nullptr);
   const double without = score_distance(push_each(unaligned, moved_), expected);
   EXPECT_GT(without, 0.0);
   // Not 0: resampling, and the edges the moved camera did not see, which repeat its edge pixels.
@@ -298,9 +300,9 @@ TEST_F(AlignedSessionTest, AlignedReplayScoresAsTheReference) {
 
   // The next episode is filmed by the reference's camera again: nothing is moved, so the scores are exact.
   aligned.reset();
-  EXPECT_EQ(aligned.view_alignment(), nullptr);
+  EXPECT_EQ(view_alignment_of(aligned), nullptr);
   EXPECT_EQ(score_distance(push_each(aligned, clean_), expected), 0.0);
-  EXPECT_FALSE(aligned.view_alignment()->moves());
+  EXPECT_FALSE(view_alignment_of(aligned)->moves());
 }
 
 TEST_F(AlignedSessionTest, AligningAndColourMatchingTogether) {
@@ -310,7 +312,7 @@ TEST_F(AlignedSessionTest, AligningAndColourMatchingTogether) {
     for (uint8_t& v : frame.rgb) v = static_cast<uint8_t>(std::lround(0.8 * v + 20));
   }
   SessionOptions both = aligning_;
-  both.match_colour = true;
+  both.transforms.push_back(colour_matching());
   RewardSession clean(reference_, plain_), aligned_only(reference_, aligning_), matched(reference_, both);
   const std::vector<Step> expected = push_each(clean, clean_);
   const double one_map = score_distance(push_each(aligned_only, relit), expected);
@@ -336,7 +338,7 @@ TEST_F(AlignedSessionTest, RefusesEncodedFramesAndNamesAFlatFirstFrame) {
     session.push_encoded(model_->encode_frame(clean_[0].view(), pool));
     FAIL() << "push_encoded accepted tokens in an aligning session";
   } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("cannot be aligned or colour-matched"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("which frame transforms cannot change"), std::string::npos) << e.what();
   }
 }
 

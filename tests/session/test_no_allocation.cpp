@@ -16,6 +16,9 @@
 #include "kernels/kernel_set.h"
 #include "rarm/reference.h"
 #include "rarm/session.h"
+#include "rarm/experimental/colour_match.h"
+#include "rarm/experimental/view_align.h"
+#include "rarm/experimental/focus.h"
 
 namespace {
 std::atomic<long> g_allocations{0};
@@ -120,8 +123,8 @@ Allocations count_while_stepping(Precision precision, int threads, int score_eve
   SessionOptions options;
   options.n_threads = threads;
   options.score_every = score_every;
-  options.match_colour = maps == FrameMaps::kColour;
-  options.align_view = maps == FrameMaps::kView;
+  if (maps == FrameMaps::kColour) options.transforms.push_back(colour_matching());
+  if (maps == FrameMaps::kView) options.transforms.push_back(view_alignment());
   Allocations counted;
   const long workers_before = g_worker_allocations.load();
   {

@@ -16,6 +16,9 @@
 #include "rarm/score_source.h"
 #include "rarm/session.h"
 #include "rarm/video.h"
+#include "rarm/experimental/colour_match.h"
+#include "rarm/experimental/view_align.h"
+#include "rarm/experimental/focus.h"
 
 namespace rarm {
 namespace {
@@ -363,7 +366,7 @@ TEST_F(SessionTest, ColourMatchingUndoesAChangeOfLight) {
   SessionOptions plain;
   plain.keep_scores = true;
   SessionOptions matching = plain;
-  matching.match_colour = true;
+  matching.transforms.push_back(colour_matching());
   const auto lit = relit(reference_frames_);
   RewardSession clean(reference_, plain), unmatched(reference_, plain), matched(reference_, matching);
   std::vector<Step> expected, without, with;
@@ -402,7 +405,7 @@ TEST_F(SessionTest, ColourMatchingNamesAFlatFirstFrameAndRefusesEncodedFrames) {
   SessionOptions plain;
   plain.keep_scores = true;
   SessionOptions matching = plain;
-  matching.match_colour = true;
+  matching.transforms.push_back(colour_matching());
   const std::vector<uint8_t> grey(48 * 40 * 3, 128);
   const FrameView flat{grey.data(), 48, 40, 0, PixelFormat::kRGB};
 
@@ -429,7 +432,7 @@ TEST_F(SessionTest, ColourMatchingNamesAFlatFirstFrameAndRefusesEncodedFrames) {
     session.push_encoded(encoded);
     FAIL() << "push_encoded accepted tokens in a colour-matching session";
   } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("cannot be aligned or colour-matched"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("which frame transforms cannot change"), std::string::npos) << e.what();
   }
   RewardSession other(reference_, matching);
   try {

@@ -405,7 +405,7 @@ def test_match_colour_reaches_the_session(model, reference, demo):
     assert_same_steps(matched.push_all(relit), clean)
     unmatched = rarm.RewardSession(reference, keep_scores=True).push_all(relit)
     assert [step_fields(s) for s in unmatched] != [step_fields(s) for s in clean]
-    with pytest.raises(rarm.Error, match="cannot be aligned or colour-matched"):
+    with pytest.raises(rarm.Error, match="which frame transforms cannot change"):
         matched.push_encoded(model.encode_frame(demo[0]))
 
 
@@ -452,7 +452,7 @@ def test_align_view_reaches_the_session(model):
     clean = scores(scene)
     assert np.array_equal(scores(scene, align_view=True), clean)
     assert np.abs(scores(moved, align_view=True) - clean).sum() < 0.5 * np.abs(scores(moved) - clean).sum()
-    with pytest.raises(rarm.Error, match="cannot be aligned"):
+    with pytest.raises(rarm.Error, match="which frame transforms cannot change"):
         aligned.push_encoded(model.encode_frame(scene[0]))
 
 

@@ -620,7 +620,7 @@ def parameter_count(model):
 
 def test_adapt_writes_a_checkpoint_the_runtime_loads(tmp_path):
     pytest.importorskip("torch")
-    from test_adapt import write_square_video, write_video_folder  # 32×32 PNG frames of a sliding square
+    from square_videos import write_square_video, write_video_folder  # 32×32 PNG frames of a sliding square
 
     write_square_video(tmp_path / "reference", 40, (0, 0, 255), 0)
     others = tmp_path / "other videos"  # a space in the path: no shell in between

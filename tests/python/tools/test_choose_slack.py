@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from rarm_ref import checkpoint, safetensors_io
-from test_adapt import write_video_folder
+from square_videos import write_video_folder
 
 TOOLS = pathlib.Path(__file__).resolve().parents[3] / "tools"
 TINY_MODEL = pathlib.Path(__file__).resolve().parents[2] / "data/tiny_model.safetensors"

@@ -324,7 +324,8 @@ def test_negatives_check_counts_each_kind_where_the_video_has_it(monkeypatch):
 
 
 def test_negatives_check_reports_every_kind_with_and_without_augmentation(tmp_path):
-    from test_adapt import TINY_MODEL, write_video_folder
+    from square_videos import write_video_folder
+    from test_adapt import TINY_MODEL
 
     write_video_folder(tmp_path / "data", 40, [(0, 255, 0), (255, 0, 0), (0, 255, 255)], 5)
     command = [sys.executable, "-m", "train.negatives_check", "--model", str(TINY_MODEL), "--data",
@@ -393,7 +394,7 @@ def run_training(out, data, *options):
 
 
 def test_a_training_run_records_its_settings_and_resumes(tmp_path):
-    from test_adapt import write_video_folder  # 32×32 PNG frames of a sliding square
+    from square_videos import write_video_folder  # 32×32 PNG frames of a sliding square
     data = tmp_path / "videos"
     write_video_folder(data, 40, [(0, 255, 0), (255, 0, 0), (0, 255, 255)], 5)
     out = tmp_path / "run"
@@ -430,7 +431,7 @@ def test_a_training_run_records_its_settings_and_resumes(tmp_path):
 
 
 def test_sampling_workers_draw_different_batches(tmp_path):
-    from test_adapt import write_video_folder
+    from square_videos import write_video_folder
     from train.train import BatchStream
     data = tmp_path / "videos"
     write_video_folder(data, 40, [(0, 255, 0), (255, 0, 0), (0, 255, 255)], 5)
@@ -488,7 +489,7 @@ def test_arch_changes_one_size_of_the_trained_architecture(tmp_path):
     assert "is not an integer" in untrained(tmp_path / "x", "patch_size=eight").stderr
     assert "multiple of patch_size" in untrained(tmp_path / "x", "patch_size=7").stderr
     # Fine-tuning keeps the architecture of the checkpoint it starts from, so --arch must say it again.
-    from test_adapt import write_video_folder
+    from square_videos import write_video_folder
     data = tmp_path / "videos"
     write_video_folder(data, 40, [(0, 255, 0), (255, 0, 0), (0, 255, 255)], 5)
     assert "its architecture is not" in run_training(tmp_path / "run", data, "--init", small).stderr

@@ -10,6 +10,8 @@
 #include <vector>
 
 #include "rarm/frame.h"
+#include "rarm/frame_transform.h"
+#include "rarm/reference.h"
 
 namespace rarm {
 
@@ -50,5 +52,13 @@ class ColourMatch {
   std::array<double, 3> offset_{};
   std::array<std::array<uint8_t, 256>, 3> table_{};  // per RGB channel: the mapped value of each level
 };
+
+/// Colour statistics of the reference's first frame, which colour matching matches rollouts to.
+const ColourStats& reference_colour(const Reference& reference) noexcept;
+
+/// Colour matching as a session's frame transform (SessionOptions::transforms): each episode's frames get the
+/// gain and offset that give its first frame the reference's first frame's colour statistics. `open` refuses a
+/// reference whose first frame has a flat channel; `push_encoded` refuses a session with it.
+std::shared_ptr<const FrameTransform> colour_matching();
 
 }  // namespace rarm

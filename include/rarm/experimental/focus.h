@@ -6,7 +6,8 @@
 #pragma once
 
 #include "rarm/frame.h"
-#include "rarm/view_align.h"
+#include "rarm/experimental/view_align.h"
+#include "rarm/reference.h"
 
 namespace rarm {
 
@@ -35,5 +36,10 @@ struct FocusWindow {
 /// view), grown to kMinFocusSide of the frame if smaller, centred on that region and moved inside the frame.
 /// The whole frame when nothing moves.
 FocusWindow focus_window(const ViewTemplate& view);
+
+/// The part of every frame the model sees: the whole frame unless the reference was made with `focus`.
+/// Sessions crop their frames to it after their transforms; tokens given to `push_encoded` must be of frames
+/// cropped to it.
+const FocusWindow& reference_focus(const Reference& reference) noexcept;
 
 }  // namespace rarm

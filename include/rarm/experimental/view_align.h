@@ -11,6 +11,8 @@
 #include <vector>
 
 #include "rarm/frame.h"
+#include "rarm/frame_transform.h"
+#include "rarm/reference.h"
 
 namespace rarm {
 
@@ -94,5 +96,18 @@ class ViewAlignment {
   double after_ = 0;
   std::array<double, 9> homography_{1, 0, 0, 0, 1, 0, 0, 0, 1};
 };
+
+/// The reference's first frame and still view, which view alignment aligns rollouts to.
+const ViewTemplate& reference_view(const Reference& reference) noexcept;
+
+/// View alignment as a session's frame transform (SessionOptions::transforms): each episode's frames are mapped
+/// by the perspective map its first frame sets (ViewAlignment). Put it before colour matching. `open` refuses a
+/// reference with too little still view; `push_encoded` refuses a session with it.
+std::shared_ptr<const FrameTransform> view_alignment();
+
+class RewardSession;
+/// The map the episode's first frame set in `session`'s view alignment; null before the episode's first frame
+/// or when the session has no view alignment.
+const ViewAlignment* view_alignment_of(const RewardSession& session);
 
 }  // namespace rarm
