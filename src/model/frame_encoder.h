@@ -1,7 +1,8 @@
 // SPDX-License-Identifier: Apache-2.0
 // The frame encoder's interface, and the architectures this build has, chosen by the config's
 // `frame_encoder` key. A new architecture is a class implementing FrameEncoder in a file of its own, its
-// tensors in the tensor table (model/tensor_table.cpp) under its name, and one entry in frame_encoder.cpp.
+// tensors in the tensor table (model/tensor_table.cpp, which lists only the ViT's so far) and one entry in the
+// registry of frame_encoder.cpp.
 #pragma once
 
 #include <memory>
