@@ -67,8 +67,10 @@ nlohmann::json measure_rarm(const std::string& path, const LatencyPlan& plan) {
 
   nlohmann::json out = {{"runtime", plan.bf16 ? "rarm-bf16" : "rarm"}, {"version", RARM_VERSION_STRING}, {"model", path},
                         {"threads", plan.threads}, {"runs", plan.runs}, {"isa", active_isa()}};
-  out["encoder_ms"] = median_ms(plan.runs, [&] { m.encode_preprocessed({batch[0]}, pool); });
-  const double batch8_ms = median_ms(plan.runs, [&] { m.encode_preprocessed(batch, pool); }) / 8;
+  std::vector<Mat> batch_out(batch.size());
+  out["encoder_ms"] = median_ms(plan.runs, [&] { m.encoder->encode_pooled(batch.data(), 1, batch_out.data(), pool); });
+  const double batch8_ms =
+      median_ms(plan.runs, [&] { m.encoder->encode_pooled(batch.data(), 8, batch_out.data(), pool); }) / 8;
   out["encoder_batch8_ms_per_frame"] = batch8_ms;
   // The GEMM-heavy stage's rate, to set against the machine's measured peak: the whole encoder, and its
   // largest GEMM alone (the MLP's up-projection of eight frames' tokens).

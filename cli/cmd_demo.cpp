@@ -78,7 +78,7 @@ int run_demo(const std::vector<std::string>& argv) {
   settings.quiet = args.has("quiet");
   RolloutSettings rollout;
   rollout.options.mode = parse_reward_mode(args.get("mode", "binary"));
-  rollout.options.track_pace = track_pace(args);
+  rollout.options.gate = gate_options(args);
   rollout.options.transforms = frame_transforms(args);
 
   ThreadPool pool(settings.threads);

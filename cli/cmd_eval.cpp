@@ -3,7 +3,9 @@
 // rollouts (videos only) are scored by the model and by baselines beside it, and VOC, reversed VOC, the
 // failure/success reward ratio, success AUC, reward-hacking probes and robustness to perturbations are
 // reported as markdown, JSON and plots.
+#include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <optional>
@@ -38,6 +40,41 @@ std::vector<eval::Perturbation> parse_perturbations(const std::string& text) {
     if (!found) throw UsageError("unknown perturbation '" + name + "'");
   }
   return out;
+}
+
+// The run's gate (--track-pace, --start-offset, --relative-slack), then one per --compare-gates entry: the
+// run's gate with the entry's KEY=VALUE settings (joined by '+'), named by the entry.
+std::vector<eval::NamedGate> parse_gates(const GateOptions& base, const std::string& list) {
+  std::vector<eval::NamedGate> gates = {{"", base}};
+  for (const std::string& entry : split_list(list)) {
+    eval::NamedGate gate{entry, base};
+    size_t begin = 0;
+    while (begin <= entry.size()) {
+      const size_t end = std::min(entry.find('+', begin), entry.size());
+      const std::string setting = entry.substr(begin, end - begin);
+      const size_t equals = setting.find('=');
+      const std::string key = setting.substr(0, equals);
+      char* parse_end = nullptr;
+      const std::string text = equals == std::string::npos ? "" : setting.substr(equals + 1);
+      const double value = std::strtod(text.c_str(), &parse_end);
+      if (text.empty() || *parse_end != '\0' || !std::isfinite(value) || value < 0) {
+        throw UsageError("--compare-gates: '" + setting + "' is not KEY=VALUE with a finite VALUE >= 0");
+      }
+      if (key == "track-pace") {
+        gate.options.track_pace = value;
+      } else if (key == "start-offset") {
+        gate.options.start_offset = value;
+      } else if (key == "relative-slack") {
+        gate.options.relative_slack = value;
+      } else {
+        throw UsageError("--compare-gates: unknown setting '" + key +
+                         "' (expected track-pace, start-offset or relative-slack)");
+      }
+      begin = end + 1;
+    }
+    gates.push_back(std::move(gate));
+  }
+  return gates;
 }
 
 std::string file_stem(const std::string& path) { return std::filesystem::path(path).stem().string(); }
@@ -106,6 +143,10 @@ int run_eval(const std::vector<std::string>& argv) {
   parser.add_option("perturb", "LIST",
                     "also measure under perturbations: all, or a list of glare, colour-shift, occlusion, "
                     "warp, 2x-slower, 2x-faster, pauses");
+  parser.add_option("compare-gates", "LIST",
+                    "also replay every mode under these gate settings, comma-separated, each KEY=VALUE settings "
+                    "joined by '+' over the run's own (keys track-pace, start-offset, relative-slack), reported as "
+                    "MODE@SETTING: e.g. start-offset=2,relative-slack=1+start-offset=2");
   parser.add_flag("no-audit", "skip the reward-hacking probes");
   parser.add_flag("rotate-references",
                   "each successful episode of a task in turn as the reference, the others its successes; "
@@ -143,7 +184,7 @@ int run_eval(const std::vector<std::string>& argv) {
   options.rotate_references = args.has("rotate-references");
   options.scoring.reference = reference_options(args);
   options.scoring.score_every = args.get_int("score-every", 1, 1);
-  options.track_pace = track_pace(args);
+  options.gates = parse_gates(gate_options(args), args.get("compare-gates"));
   options.match_colour = args.has("match-colour");
   options.align_view = args.has("align-view");
   options.scoring.n_threads = thread_count(args);
@@ -172,7 +213,7 @@ int run_eval(const std::vector<std::string>& argv) {
       for (const eval::ModeResult& mode : task.modes) {
         std::vector<RewardCurve> curves;
         for (const eval::Curve& c : mode.curves) curves.push_back({c.cumulative_reward, c.success});
-        const std::string name = task.task + "_" + task.comparator + "_" + reward_mode_name(mode.mode);
+        const std::string name = task.task + "_" + task.comparator + "_" + mode.label();
         write_reward_curves(args.get("plots") + "/" + name + ".png", curves,
                             task.task + ", " + task.comparator + ": cumulative " + reward_mode_name(mode.mode) +
                                 " reward");

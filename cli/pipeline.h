@@ -20,10 +20,12 @@ namespace rarm::cli {
 void add_reference_options(ArgParser& parser);
 /// --rollout, --mode, --score-every and add_matching_options'.
 void add_rollout_options(ArgParser& parser);
-/// --track-pace, --match-colour and --align-view, the session's options beyond the paper.
+/// --track-pace, --start-offset, --relative-slack, --match-colour and --align-view, the session's options beyond
+/// the paper.
 void add_matching_options(ArgParser& parser);
-/// What --track-pace asks for (default 0). Throws UsageError for a malformed or negative value.
-double track_pace(const ParsedArgs& args);
+/// What --track-pace, --start-offset and --relative-slack ask for (each off by default). Throws UsageError for a
+/// malformed or negative value.
+GateOptions gate_options(const ParsedArgs& args);
 
 /// What add_reference_options' options ask for.
 struct ReferenceSettings {

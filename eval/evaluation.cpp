@@ -27,21 +27,18 @@ struct Replay {
   double final_progress = 0;
 };
 
-// The reward rule a replay follows: one reference's gate calibration, the mode and the tracking window.
+// The reward rule a replay follows: one reference's gate calibration, the mode and the gate's options.
 struct Rule {
   const GateCalibration& calibration;
   RewardMode mode;
-  int tracking_window;
+  const GateOptions& gate;
+  const EvalOptions& options;
 };
-
-Rule rule_for(const GateCalibration& calibration, RewardMode mode, const EvalOptions& options) {
-  return {calibration, mode,
-          tracking_window(options.track_pace, options.scoring.score_every, options.scoring.reference.window_step)};
-}
 
 Replay replay(const std::vector<Step>& steps, const Rule& rule) {
   const GateCalibration& calibration = rule.calibration;
-  ProgressGate gate(calibration.progress_labels, calibration.thresholds, rule.mode, rule.tracking_window);
+  ProgressGate gate(calibration, rule.mode, rule.gate, rule.options.scoring.score_every,
+                    rule.options.scoring.reference.window_step);
   Replay r;
   for (const Step& s : steps) {
     Step step;
@@ -101,6 +98,15 @@ Metrics summarise(const ScoredSet& set, const Rule& rule) {
   return m;
 }
 
+// Every (gate, mode) pair the replays follow, gate-major.
+std::vector<std::pair<const NamedGate*, RewardMode>> rules(const EvalOptions& options) {
+  std::vector<std::pair<const NamedGate*, RewardMode>> pairs;
+  for (const NamedGate& gate : options.gates) {
+    for (RewardMode mode : options.modes) pairs.emplace_back(&gate, mode);
+  }
+  return pairs;
+}
+
 double relative(double reward, double success_reward) {
   return success_reward > 0 ? reward / success_reward : kNaN;
 }
@@ -147,10 +153,11 @@ class TaskEvaluation {
     TaskResult result;
     result.task = set.task;
     result.reference_clips = static_cast<int>(calibration.progress_labels.size());
-    for (RewardMode mode : options_.modes) {
+    for (const auto& [gate, mode] : rules(options_)) {
       ModeResult m;
       m.mode = mode;
-      const Rule rule = rule_for(calibration, mode, options_);
+      m.gate = gate->name;
+      const Rule rule{calibration, mode, gate->options, options_};
       m.clean = summarise(clean, rule);
       for (const auto& [p, scored] : perturbed) m.perturbed.emplace_back(p, summarise(scored, rule));
       auto probe = [&](size_t i) {
@@ -245,6 +252,7 @@ TaskResult mean_of(const std::vector<const TaskResult*>& rows) {
     const ModeResult& first = rows.front()->modes[k];
     ModeResult m;
     m.mode = first.mode;
+    m.gate = first.gate;
     m.clean = metrics([](const ModeResult& r) -> const Metrics& { return r.clean; });
     for (size_t p = 0; p < first.perturbed.size(); ++p) {
       auto condition = [p](const ModeResult& r) -> const Metrics& { return r.perturbed[p].second; };
@@ -289,10 +297,11 @@ TaskResult rotated_task(const RolloutScorer& scorer, const RolloutSet& set, cons
     }
     for (const auto& failure : failures) scored.failures.push_back(failure[r]);
     const GateCalibration& calibration = scorer.calibration(r);
-    for (RewardMode mode : options.modes) {
+    for (const auto& [gate, mode] : rules(options)) {
       ModeResult m;
       m.mode = mode;
-      m.clean = summarise(scored, rule_for(calibration, mode, options));
+      m.gate = gate->name;
+      m.clean = summarise(scored, Rule{calibration, mode, gate->options, options});
       m.audit = Audit{kNaN, kNaN, kNaN, kNaN};
       per_reference[r].modes.push_back(std::move(m));
     }
@@ -304,10 +313,11 @@ TaskResult rotated_task(const RolloutScorer& scorer, const RolloutSet& set, cons
   result.references = static_cast<int>(episodes.size());
   result.reference_videos = episodes;
   result.reference_clips = static_cast<int>(scorer.calibration(0).progress_labels.size());
-  for (size_t k = 0; k < options.modes.size(); ++k) {
+  const auto pairs = rules(options);
+  for (size_t k = 0; k < pairs.size(); ++k) {
     for (const TaskResult& r : per_reference) result.modes[k].per_reference.push_back(r.modes[k].clean);
     auto curve = [&](const std::string& name, bool success, const std::vector<Step>& steps) {
-      const Replay r = replay(steps, rule_for(scorer.calibration(0), options.modes[k], options));
+      const Replay r = replay(steps, Rule{scorer.calibration(0), pairs[k].second, pairs[k].first->options, options});
       result.modes[k].curves.push_back({name, success, r.cumulative});
     };
     for (size_t e = 1; e < episodes.size(); ++e) curve(episodes[e], true, forward[e][0]);
@@ -347,9 +357,10 @@ void check_rotation(const std::vector<RolloutSet>& sets, const EvalOptions& opti
 std::vector<TaskResult> evaluate(const std::vector<NamedComparator>& comparators,
                                  const std::vector<RolloutSet>& sets, const EvalOptions& options) {
   if (options.rotate_references) check_rotation(sets, options);
-  // A bad pace is rejected here, before any rollout is scored, not at the first replay.
-  if (options.track_pace != 0) {
-    tracking_window(options.track_pace, options.scoring.score_every, options.scoring.reference.window_step);
+  // A bad gate option is rejected here, before any rollout is scored, not at the first replay.
+  for (const NamedGate& gate : options.gates) {
+    ProgressGate({{0.0f}, {0.0f}, {0.0f}, 0.0f, 0.0f, {0.0f}}, RewardMode::kBinary, gate.options,
+                 options.scoring.score_every, options.scoring.reference.window_step);
   }
   int64_t total = 0, done = 0;
   const int64_t conditions = 1 + static_cast<int64_t>(options.perturbations.size());
@@ -389,6 +400,10 @@ std::vector<TaskResult> evaluate(const std::vector<NamedComparator>& comparators
     }
   }
   return results;
+}
+
+std::string ModeResult::label() const {
+  return gate.empty() ? reward_mode_name(mode) : std::string(reward_mode_name(mode)) + "@" + gate;
 }
 
 std::vector<TaskResult> mean_over_tasks(const std::vector<TaskResult>& results) {

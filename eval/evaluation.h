@@ -21,6 +21,12 @@ struct RolloutSet {
   std::vector<std::string> failures;
 };
 
+/// A gate setting the replays follow; `name` labels its results ("" for the first, the run's own setting).
+struct NamedGate {
+  std::string name;
+  GateOptions options;
+};
+
 struct EvalOptions {
   /// Reward modes to report; the score rows are computed once and replayed under each mode.
   std::vector<RewardMode> modes = {RewardMode::kBinary};
@@ -34,9 +40,9 @@ struct EvalOptions {
   /// all references in one pass. Only for clean rollouts: no perturbations, no audit.
   bool rotate_references = false;
   ScoringOptions scoring;
-  /// SessionOptions::track_pace of every replay (0, the default: off, the paper's rule); the score rows are
-  /// the same either way.
-  double track_pace = 0.0;
+  /// The gate settings (SessionOptions::gate) to replay each mode under: the score rows are the same for all,
+  /// so they are computed once. By default one, the paper's rule.
+  std::vector<NamedGate> gates = {NamedGate{}};
   /// Align every rollout to each reference's view, and/or colour-match it, before any comparator scores it, as
   /// the view_alignment() and colour_matching() session transforms do (matched_comparator.h). With several references
   /// (rotation) each rollout is then scored once per reference.
@@ -81,6 +87,9 @@ struct Curve {
 
 struct ModeResult {
   RewardMode mode = RewardMode::kBinary;
+  std::string gate;  ///< NamedGate::name
+  /// The mode's name, then "@" and the gate's name where it has one (as the JSON report keys it).
+  std::string label() const;
   Metrics clean;
   std::vector<std::pair<Perturbation, Metrics>> perturbed;
   Audit audit;

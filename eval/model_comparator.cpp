@@ -9,11 +9,6 @@
 namespace rarm::eval {
 namespace {
 
-GateCalibration calibration_of(const Reference& reference) {
-  return {reference.progress_labels(), reference.self_max(), reference.thresholds(), reference.slack(),
-          reference.score_spread()};
-}
-
 // The pooled tokens of every frame cropped to `focus`.
 std::vector<std::vector<float>> encode(const Model& model, const FocusWindow& focus,
                                        const std::vector<FrameView>& frames, ThreadPool& pool) {
@@ -32,7 +27,7 @@ class ModelScorer : public RolloutScorer {
  public:
   ModelScorer(std::vector<std::shared_ptr<const Reference>> references, const ScoringOptions& options)
       : references_(std::move(references)), pool_(options.n_threads) {
-    for (const auto& reference : references_) calibrations_.push_back(calibration_of(*reference));
+    for (const auto& reference : references_) calibrations_.push_back(reference->calibration());
     session_options_.keep_scores = true;
     session_options_.score_every = options.score_every;
     session_options_.pool = &pool_;

@@ -77,7 +77,7 @@ std::string markdown_report(const std::vector<TaskResult>& results) {
   bool rotated = false;
   for (const TaskResult& r : results) rotated = rotated || r.references > 1;
   for (size_t k = 0; k < means.front().modes.size(); ++k) {
-    out << "### reward mode `" << reward_mode_name(means.front().modes[k].mode) << "`\n\n";
+    out << "### reward mode `" << means.front().modes[k].label() << "`\n\n";
     clean_table(out, rows, k);
     out << "\nVOC: Spearman correlation with time of the matched clip's progress label at the steps the gate "
            "accepts (every scored step when ungated); progress VOC: of the gate's latched progress, which "
@@ -105,7 +105,7 @@ std::string json_report(const std::vector<TaskResult>& results) {
       for (const auto& [p, metrics] : m.perturbed) perturbed[perturbation_name(p)] = metrics_json(metrics);
       nlohmann::json per_reference = nlohmann::json::array();
       for (const Metrics& metrics : m.per_reference) per_reference.push_back(metrics_json(metrics));
-      modes[reward_mode_name(m.mode)] = {
+      modes[m.label()] = {
           {"clean", metrics_json(m.clean)},
           {"per_reference", per_reference},
           {"perturbed", perturbed},

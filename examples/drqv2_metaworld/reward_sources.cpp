@@ -52,7 +52,7 @@ class RarmReward final : public RewardSource {
   RarmReward(const RewardContext& context, RewardMode mode) : pool_(context.pool) {
     SessionOptions options;
     options.mode = mode;
-    options.track_pace = context.track_pace;
+    options.gate.track_pace = context.track_pace;
     options.pool = context.pool;
     for (int i = 0; i < context.envs; ++i) sessions_.emplace_back(context.reference, options);
     for (RewardSession& session : sessions_) pointers_.push_back(&session);

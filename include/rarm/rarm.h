@@ -23,6 +23,7 @@
 #include "rarm/reference.h"
 #include "rarm/score_source.h"
 #include "rarm/session.h"
+#include "rarm/step.h"
 #include "rarm/thread_pool.h"
 #include "rarm/version.h"
 #include "rarm/video.h"

@@ -12,6 +12,7 @@
 #include "rarm/config.h"
 #include "rarm/frame.h"
 #include "rarm/model.h"
+#include "rarm/progress_gate.h"
 #include "rarm/thread_pool.h"
 #include "rarm/video.h"
 
@@ -82,6 +83,8 @@ class Reference {
   float score_spread() const noexcept;
   /// g(r_i, r_j) for all i, j, row-major M×M (row = query clip).
   const std::vector<float>& self_scores() const noexcept;
+  /// Everything the gate takes from the self-scores (the labels, maxima, thresholds, slack and spread above).
+  const GateCalibration& calibration() const noexcept;
 
  private:
   friend struct detail::ImplAccess;

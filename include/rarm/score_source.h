@@ -8,10 +8,9 @@
 #include <vector>
 
 #include "rarm/frame.h"
+#include "rarm/progress_gate.h"
 
 namespace rarm {
-
-struct GateCalibration;  // progress_gate.h, which includes session.h and so this header
 
 /// Immutable and thread-safe, like a Reference: many sessions may share one.
 class ScoreSource {

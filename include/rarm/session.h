@@ -3,41 +3,25 @@
 #pragma once
 
 #include <cstdint>
-#include <limits>
 #include <memory>
 #include <vector>
 
 #include "rarm/frame.h"
 #include "rarm/frame_transform.h"
+#include "rarm/progress_gate.h"
 #include "rarm/reference.h"
 #include "rarm/score_source.h"
 #include "rarm/thread_pool.h"
 
 namespace rarm {
 
-/// How a scored step's reward is computed from the progress p_t.
-enum class RewardMode {
-  kBinary,      ///< r = 1 when p_t > p_{t−1}, else 0 (the paper)
-  kDelta,       ///< r = p_t − p_{t−1}; the rewards of an episode sum to its final progress
-  kUngated,     ///< ablation: like kBinary with every best match accepted (Δ = ∞)
-  kSimilarity,  ///< ablation: r = max_j g(c_t, r_j), the paper's "similarity reward"
-};
-
-/// "binary", "delta", "ungated", "similarity"; `parse_reward_mode` throws rarm::Error(kArgument).
-const char* reward_mode_name(RewardMode mode) noexcept;
-RewardMode parse_reward_mode(const std::string& name);
-
 struct SessionOptions {
   /// Score every k-th frame once a full clip exists (the paper scores real-robot rollouts every 4 steps).
   int score_every = 1;
   RewardMode mode = RewardMode::kBinary;
-  /// Beyond the paper, off (0) by default. model.md §3 takes each scored step's best match j* on its own, so
-  /// one noisy row can send j* anywhere along the reference. With a pace P > 0, j* is instead where the best
-  /// path through the episode's score rows ends (the path's score: the sum of its clips' scores), among the
-  /// paths that move at most as far between scored steps as a rollout at P times the reference's pace does,
-  /// forwards or backwards (so a rollout played backwards is followed backwards). The gate, progress and
-  /// rewards then work on that j* as before.
-  double track_pace = 0.0;
+  /// The gate's options beyond the paper (match tracking, episode offset, relative criterion); all off by
+  /// default.
+  GateOptions gate;
   /// Changes of every frame before the model sees it, applied in this order, each set from the episode's first
   /// frame (frame_transform.h); none by default. The options beyond the paper that are frame transforms live in
   /// rarm/experimental/: view alignment (`view_alignment()`) and colour matching (`colour_matching()`). They need
@@ -49,23 +33,6 @@ struct SessionOptions {
   int n_threads = 1;
   /// A caller-owned pool to compute on; it must outlive the session.
   ThreadPool* pool = nullptr;
-};
-
-/// What one pushed frame produced. Unscored frames carry reward 0 and the progress so far.
-struct Step {
-  int64_t frame_index = 0;  ///< 0-based index of the frame in the episode
-  bool scored = false;      ///< a full clip existed and this frame was due for scoring
-  float reward = 0.0f;
-  float progress = 0.0f;    ///< p_t after this frame
-  int matched_clip = -1;    ///< j* (scored steps only): the row's best match, or the tracked one
-  float match_score = std::numeric_limits<float>::quiet_NaN();  ///< g(c_t, r_{j*})
-  float threshold = std::numeric_limits<float>::quiet_NaN();    ///< δ_{j*}
-  bool confident = false;   ///< match_score ≥ threshold (always true in kUngated), and the clip is not blank
-  /// Scored steps only: a frame of the clip is blank (is_blank_frame). Such a step is never confident and
-  /// earns nothing, in every mode: no progress, reward 0 (also in kSimilarity, where 0 is what an unscored
-  /// step earns). Frames given to `push_encoded` are never taken as blank.
-  bool blank = false;
-  std::vector<float> scores;  ///< g(c_t, r_j) for all j, when `keep_scores`
 };
 
 /// Not thread-safe: one session per stream. Many sessions may share a Model and a Reference across

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "rarm/model.h"
 
+#include <algorithm>
 #include <cstdlib>
 #include <filesystem>
 
@@ -13,24 +14,26 @@
 namespace rarm {
 namespace detail {
 
-Mat ModelImpl::encode_frame(const FrameView& frame, ThreadPool& pool) const {
-  return std::move(encode_frames({frame}, pool).front());
+void ModelImpl::encode_frames(const FrameView* frames, size_t count, ThreadPool& pool, EncodeScratch& scratch,
+                              Mat* pooled, const std::function<void(size_t)>& after_batch) const {
+  const size_t plane = 3 * static_cast<size_t>(config.image_size) * config.image_size;
+  for (size_t begin = 0; begin < count; begin += kEncodeBatch) {
+    const size_t batch = std::min(count - begin, kEncodeBatch);
+    if (scratch.pixels.size() < plane * batch) scratch.pixels.resize(plane * batch);
+    scratch.inputs.clear();
+    for (size_t f = 0; f < batch; ++f) scratch.inputs.push_back(scratch.pixels.data() + f * plane);
+    pool.parallel_for(static_cast<int64_t>(batch), [&](int64_t f) {
+      preprocess_frame(frames[begin + f], config, scratch.pixels.data() + f * plane);
+    });
+    encoder->encode_pooled(scratch.inputs.data(), static_cast<int>(batch), pooled + begin, pool);
+    if (after_batch) after_batch(begin + batch);
+  }
 }
 
 std::vector<Mat> ModelImpl::encode_frames(const std::vector<FrameView>& frames, ThreadPool& pool) const {
-  const size_t plane = 3 * static_cast<size_t>(config.image_size) * config.image_size;
-  std::vector<float> pixels(plane * frames.size());
-  pool.parallel_for(static_cast<int64_t>(frames.size()),
-                    [&](int64_t f) { preprocess_frame(frames[f], config, pixels.data() + f * plane); });
-  std::vector<const float*> inputs;
-  for (size_t f = 0; f < frames.size(); ++f) inputs.push_back(pixels.data() + f * plane);
-  return encode_preprocessed(inputs, pool);
-}
-
-std::vector<Mat> ModelImpl::encode_preprocessed(const std::vector<const float*>& pixels,
-                                                ThreadPool& pool) const {
-  std::vector<Mat> pooled(pixels.size());
-  encoder->encode_pooled(pixels.data(), static_cast<int>(pixels.size()), pooled.data(), pool);
+  std::vector<Mat> pooled(frames.size());
+  EncodeScratch scratch;
+  encode_frames(frames.data(), frames.size(), pool, scratch, pooled.data());
   return pooled;
 }
 
@@ -112,7 +115,8 @@ std::vector<float> Model::preprocess(const FrameView& frame) const {
 }
 
 std::vector<float> Model::encode_frame(const FrameView& frame, ThreadPool& pool) const {
-  return to_vector(impl_->encode_frame(frame, pool));
+  validate_frame(frame);
+  return to_vector(impl_->encode_frames({frame}, pool).front());
 }
 
 std::vector<std::vector<float>> Model::encode_frames(const std::vector<FrameView>& frames,

@@ -2,6 +2,7 @@
 // What a rarm::Model holds: its config, weights and the stage objects built on them.
 #pragma once
 
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -17,6 +18,13 @@ namespace rarm::detail {
 /// Frames encoded per call when many are at hand (a reference, push_all): enough rows for large GEMMs, few
 /// enough to bound the activations' memory.
 constexpr size_t kEncodeBatch = 8;
+
+/// Buffers of ModelImpl::encode_frames, reused by a caller that encodes often (a session), so that encoding
+/// allocates nothing once they have their sizes.
+struct EncodeScratch {
+  std::vector<float> pixels;  // preprocessed frames of one batch
+  std::vector<const float*> inputs;
+};
 
 struct ModelImpl {
   // The stage objects keep references to `config` and `weights`: ModelImpl never moves (held by pointer).
@@ -40,13 +48,14 @@ struct ModelImpl {
   std::vector<TensorDescription> tensors;
   int64_t parameter_count = 0;
 
-  /// Frame → pooled frame tokens [G², D].
-  Mat encode_frame(const FrameView& frame, ThreadPool& pool) const;
-  /// Several frames → pooled frame tokens, encoded as one batch; each result is bit-identical to
-  /// `encode_frame` of that frame.
+  /// The one encode path of every caller (sessions, references, Model's API): `count` frames (already
+  /// validated) → pooled frame tokens [G², D] in pooled[0…count), preprocessed and encoded kEncodeBatch at a
+  /// time; `after_batch`, if set, is told how many are done after each batch. Each result is bit-identical
+  /// however the frames are batched.
+  void encode_frames(const FrameView* frames, size_t count, ThreadPool& pool, EncodeScratch& scratch, Mat* pooled,
+                     const std::function<void(size_t done)>& after_batch = {}) const;
+  /// The same, allocating: one Mat per frame.
   std::vector<Mat> encode_frames(const std::vector<FrameView>& frames, ThreadPool& pool) const;
-  /// Preprocessed frames (3·S·S floats each, see `preprocess_frame`) → pooled frame tokens, one batch.
-  std::vector<Mat> encode_preprocessed(const std::vector<const float*>& pixels, ThreadPool& pool) const;
 };
 
 /// `values` as a rows×cols matrix; throws rarm::Error(kShape) naming `what` when the count differs.

@@ -58,14 +58,10 @@ std::shared_ptr<const Reference> Reference::from_frames(std::shared_ptr<const Mo
     if (options.progress) options.progress(done, total_work);
   };
 
-  std::vector<Mat> pooled;
-  for (size_t begin = 0; begin < seen.size(); begin += detail::kEncodeBatch) {
-    const size_t end = std::min(seen.size(), begin + detail::kEncodeBatch);
-    for (Mat& p : m.encode_frames({seen.begin() + begin, seen.begin() + end}, pool)) {
-      pooled.push_back(std::move(p));
-    }
-    report(static_cast<int64_t>(end));
-  }
+  std::vector<Mat> pooled(seen.size());
+  detail::EncodeScratch encode_scratch;
+  m.encode_frames(seen.data(), seen.size(), pool, encode_scratch, pooled.data(),
+                  [&](size_t done) { report(static_cast<int64_t>(done)); });
 
   std::vector<QueryClip> queries;
   for (int64_t j = 0; j < clips; ++j) {
@@ -121,6 +117,7 @@ const std::vector<float>& Reference::thresholds() const noexcept { return impl_-
 float Reference::slack() const noexcept { return impl_->gate.slack; }
 float Reference::score_spread() const noexcept { return impl_->gate.score_spread; }
 const std::vector<float>& Reference::self_scores() const noexcept { return impl_->self_scores; }
+const GateCalibration& Reference::calibration() const noexcept { return impl_->gate; }
 const ColourStats& reference_colour(const Reference& reference) noexcept {
   return detail::impl_of(reference).first_frame_colour;
 }

@@ -36,7 +36,7 @@ struct RewardSession::State {
   // The frames a future scored clip still needs: at most span + 1 of them, so the slots never grow.
   std::vector<KeptFrame> kept;
   // Buffers reused by every step, so that push() allocates nothing once they have their sizes.
-  std::vector<float> pixels;
+  detail::EncodeScratch encode_scratch;
   Mat encoded;
   std::vector<const Mat*> clip;
   Mat clip_tokens;
@@ -57,10 +57,9 @@ struct RewardSession::State {
         options(opts),
         clip_length(reference->model().config().clip_length),
         frame_stride(reference->frame_stride()),
-        gate(reference->progress_labels(), reference->thresholds(), opts.mode,
-             tracking_window(opts.track_pace, opts.score_every, detail::impl_of(*reference).window_step)),
-        kept(static_cast<size_t>(span() + 1)),
-        pixels(3 * static_cast<size_t>(config().image_size) * config().image_size) {
+        gate(detail::impl_of(*reference).gate, opts.mode, opts.gate, opts.score_every,
+             detail::impl_of(*reference).window_step),
+        kept(static_cast<size_t>(span() + 1)) {
     for (const ReferenceClip& r : this->ref().clips) refs.push_back(&r);
     clip.reserve(clip_length);
     // A reference a transform cannot work with is refused now rather than at the first frame.
@@ -76,8 +75,7 @@ struct RewardSession::State {
         options(opts),
         clip_length(source->clip_length()),
         frame_stride(source->frame_stride()),
-        gate(source->calibration().progress_labels, source->calibration().thresholds, opts.mode,
-             tracking_window(opts.track_pace, opts.score_every, source->window_step())),
+        gate(source->calibration(), opts.mode, opts.gate, opts.score_every, source->window_step()),
         kept(static_cast<size_t>(span() + 1)) {
     RARM_CHECK(clip_length >= 1 && frame_stride >= 1, ErrorCode::kArgument,
                "a ScoreSource needs clip_length and frame_stride >= 1, got ", clip_length, " and ", frame_stride);
@@ -120,11 +118,9 @@ struct RewardSession::State {
     return false;
   }
 
-  // Preprocesses and encodes `frame` (already matched) into `encoded`.
-  void encode(const FrameView& frame) {
-    preprocess_frame(frame, config(), pixels.data());
-    const float* input = pixels.data();
-    ref().model_impl().encoder->encode_pooled(&input, 1, &encoded, pool());
+  // Encodes `count` frames (already transformed) into pooled[0…count).
+  void encode(const FrameView* frames, size_t count, Mat* pooled) {
+    ref().model_impl().encode_frames(frames, count, pool(), encode_scratch, pooled);
   }
 
   // Scores frame t (needed: whether a scored clip holds it; its encoding is `pooled` on a Reference and
@@ -229,7 +225,7 @@ Step RewardSession::push(const FrameView& frame) {
   }
   if (needed || s.frames_seen == 0) {  // frame 0 sets the episode's maps even when no clip needs it
     const FrameView matched = s.as_encoded(frame, 0, s.matched);
-    if (needed) s.encode(matched);
+    if (needed) s.encode(&matched, 1, &s.encoded);
   }
   const bool blank = needed && is_blank_frame(frame);  // as given: a colour match would stretch a near-flat frame
   return s.advance(needed, &s.encoded, blank, s.pool());
@@ -276,13 +272,9 @@ std::vector<Step> RewardSession::push_all(const std::vector<FrameView>& frames) 
       blank[f] = is_blank_frame(frames[f]);
     }
   }
-  std::vector<Mat> pooled(frames.size());
-  for (size_t begin = 0; begin < needed.size(); begin += detail::kEncodeBatch) {
-    const size_t end = std::min(needed.size(), begin + detail::kEncodeBatch);
-    std::vector<Mat> batch = s.ref().model_impl().encode_frames(
-        {needed.begin() + begin, needed.begin() + end}, s.pool());
-    for (size_t i = begin; i < end; ++i) pooled[needed_index[i]] = std::move(batch[i - begin]);
-  }
+  std::vector<Mat> encoded(needed.size()), pooled(frames.size());
+  s.encode(needed.data(), needed.size(), encoded.data());
+  for (size_t i = 0; i < needed.size(); ++i) pooled[needed_index[i]] = std::move(encoded[i]);
   std::vector<Step> steps;
   for (size_t f = 0; f < frames.size(); ++f) {
     steps.push_back(s.advance(pooled[f].size() > 0, &pooled[f], blank[f], s.pool()));

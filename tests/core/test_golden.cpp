@@ -128,7 +128,7 @@ TEST_P(GoldenTest, EncodeFrameEndToEnd) {
   const int g2 = config().pooled_tokens();
   const Mat pooled = golden_->tensor("pooled");
   for (int i = 0; i < frame_count(); ++i) {
-    EXPECT_TRUE(matches_golden(impl().encode_frame(frame(i), pool_), pooled.middleRows(i * g2, g2),
+    EXPECT_TRUE(matches_golden(impl().encode_frames({frame(i)}, pool_).front(), pooled.middleRows(i * g2, g2),
                                "frame " + std::to_string(i) + " → pooled"));
   }
 }
@@ -185,7 +185,7 @@ TEST_P(GoldenTest, SameResultsForOneAndTwoThreads) {
   auto run = [&](int threads) {
     ThreadPool pool(threads);
     std::vector<Mat> pooled;
-    for (int i = 0; i < frame_count(); ++i) pooled.push_back(impl().encode_frame(frame(i), pool));
+    for (int i = 0; i < frame_count(); ++i) pooled.push_back(impl().encode_frames({frame(i)}, pool).front());
     std::vector<QueryClip> queries;
     std::vector<ReferenceClip> refs;
     for (int j = 0; j < clip_count(); ++j) {

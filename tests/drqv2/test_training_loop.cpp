@@ -60,7 +60,7 @@ TEST(TrainingLoop, ReplayHoldsTheSessionsRewards) {
   for (const auto& frame : demo) demo_views.push_back({frame.rgb.data(), frame.width, frame.height, 0, PixelFormat::kRGB});
   const auto reference = Reference::from_frames(model, demo_views);
   SessionOptions options;
-  options.track_pace = config.track_pace;
+  options.gate.track_pace = config.track_pace;
   EnvConfig env_config = config.env;
   env_config.render_frames = true;
 

@@ -426,11 +426,12 @@ TEST(PixelComparatorEvaluation, RotatedReferencesGiveTheMeanOverEachReference) {
   EXPECT_NE(alone[0].modes[1].clean.success_reward, alone[2].modes[1].clean.success_reward);
 }
 
-TEST(PixelComparatorEvaluation, ABadTrackingPaceIsRejectedBeforeAnyRolloutIsScored) {
+TEST(PixelComparatorEvaluation, ABadGateOptionIsRejectedBeforeAnyRolloutIsScored) {
   const std::string forward = write_folder("forward_pace", moving_square());
   EvalOptions options;
   options.audit = false;
-  options.track_pace = -1;
+  options.gates.push_back({"bad", {}});
+  options.gates.back().options.track_pace = -1;
   int64_t scored = 0;
   options.progress = [&](int64_t done, int64_t) { scored = done; };
   EXPECT_THROW(evaluate({pixel_comparator(clip_shape())}, {{"slide", forward, {forward}, {forward}}}, options),

@@ -465,7 +465,7 @@ TEST(SessionTracking, SessionReplaysItsRowsThroughATrackingGate) {
   SessionOptions options;
   options.keep_scores = true;
   options.score_every = 2;
-  options.track_pace = 0.5;
+  options.gate.track_pace = 0.5;
   RewardSession session(reference, options);
   auto push_rollout = [&] {
     std::vector<Step> steps;
@@ -473,7 +473,7 @@ TEST(SessionTracking, SessionReplaysItsRowsThroughATrackingGate) {
     return steps;
   };
   const std::vector<Step> steps = push_rollout();
-  ASSERT_EQ(tracking_window(options.track_pace, 2, 1), 1);
+  ASSERT_EQ(tracking_window(options.gate.track_pace, 2, 1), 1);
   ProgressGate tracked(reference->progress_labels(), reference->thresholds(), RewardMode::kBinary, 1);
   ProgressGate untracked(reference->progress_labels(), reference->thresholds(), RewardMode::kBinary);
   int lagging = 0;
@@ -648,7 +648,7 @@ TEST_F(SampleRollouts, FrozenFirstFrameEarnsNothingThroughTheGate) {
       SCOPED_TRACE(std::string(reward_mode_name(mode)) + " track_pace " + std::to_string(pace));
       SessionOptions options;
       options.mode = mode;
-      options.track_pace = pace;
+      options.gate.track_pace = pace;
       RewardSession session(reference_, options);
       expect_nothing_earned(session.push_all(rollout), session.progress(), /*blank=*/false);
     }
@@ -667,7 +667,7 @@ TEST_F(SessionTest, BadOptionsAreRejected) {
   ref_options.slack = -1.0;
   EXPECT_THROW(Reference::from_frames(model_, views(reference_frames_), ref_options), Error);
   options.score_every = 1;
-  options.track_pace = -1;
+  options.gate.track_pace = -1;
   EXPECT_THROW(RewardSession(reference_, options), Error);
 }
 
