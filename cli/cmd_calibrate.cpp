@@ -35,8 +35,7 @@ int run_calibrate(const std::vector<std::string>& argv) {
   std::printf("model         %s\n", reference->model().path().c_str());
   std::printf("clips         %d (clip length %d, stride %d)\n", reference->clip_count(), config.clip_length,
               reference->frame_stride());
-  if (!reference_focus(*reference).whole_frame()) {
-    const FocusWindow& w = reference_focus(*reference);
+  if (const FocusWindow w = reference_focus(*reference); !w.whole_frame()) {
     std::printf("focus         left %.4g, top %.4g, side %.4g (of the frame's width and height)\n", w.left, w.top,
                 w.side);
   }

@@ -76,10 +76,10 @@ int run_demo(const std::vector<std::string>& argv) {
   settings.model_path = args.get("model");
   settings.threads = thread_count(args);
   settings.quiet = args.has("quiet");
+  settings.options.transforms = frame_transforms(args);
   RolloutSettings rollout;
   rollout.options.mode = parse_reward_mode(args.get("mode", "binary"));
   rollout.options.gate = gate_options(args);
-  rollout.options.transforms = frame_transforms(args);
 
   ThreadPool pool(settings.threads);
   const auto reference = load_reference(settings, pool);

@@ -185,8 +185,11 @@ int run_eval(const std::vector<std::string>& argv) {
   options.scoring.reference = reference_options(args);
   options.scoring.score_every = args.get_int("score-every", 1, 1);
   options.gates = parse_gates(gate_options(args), args.get("compare-gates"));
-  options.match_colour = args.has("match-colour");
-  options.align_view = args.has("align-view");
+  // The model's references crop to their focus themselves; the other transforms map rollouts, for every
+  // comparator.
+  options.transforms = rollout_transforms(args);
+  options.scoring.reference.transforms.clear();
+  options.scoring.focus = args.has("focus");
   options.scoring.n_threads = thread_count(args);
   const auto model = load_model(args.get("model"), precision(args));
   const std::optional<double> pixel_slack = args.get_double("pixel-slack");

@@ -10,6 +10,8 @@
 
 #include "progress_bar.h"
 #include "rarm/experimental/colour_match.h"
+#include "rarm/experimental/focus.h"
+#include "rarm/experimental/rebase.h"
 #include "rarm/experimental/view_align.h"
 
 namespace rarm::cli {
@@ -68,6 +70,10 @@ void add_matching_options(ArgParser& parser) {
                   "align each rollout to the reference's view: the perspective map that best lays its first frame "
                   "over the reference's where the demonstration keeps still, if that clearly improves their "
                   "correlation there; before --match-colour (beyond the paper; default off)");
+  parser.add_flag("rebase-changes",
+                  "show the model each rollout frame as the reference's first frame plus what changed since the "
+                  "rollout's first frame, which cancels a change of appearance that stays for the whole episode; "
+                  "after --align-view and --match-colour (beyond the paper; default off)");
 }
 
 GateOptions gate_options(const ParsedArgs& args) {
@@ -108,14 +114,21 @@ ReferenceOptions reference_options(const ParsedArgs& args) {
   options.window_step = args.get_int("window-step", 1, 1);
   options.slack = args.get_double("slack");
   if (args.has("slack-unit")) options.slack_unit = parse_slack_unit(args.get("slack-unit"));
-  options.focus = args.has("focus");
+  options.transforms = frame_transforms(args);
   return options;
 }
 
 std::vector<std::shared_ptr<const FrameTransform>> frame_transforms(const ParsedArgs& args) {
+  std::vector<std::shared_ptr<const FrameTransform>> transforms = rollout_transforms(args);
+  if (args.has("focus")) transforms.push_back(focus());  // last: it crops what the others left
+  return transforms;
+}
+
+std::vector<std::shared_ptr<const FrameTransform>> rollout_transforms(const ParsedArgs& args) {
   std::vector<std::shared_ptr<const FrameTransform>> transforms;
   if (args.has("align-view")) transforms.push_back(view_alignment());  // before colour matching
   if (args.has("match-colour")) transforms.push_back(colour_matching());
+  if (args.has("rebase-changes")) transforms.push_back(change_rebasing());
   return transforms;
 }
 
@@ -125,7 +138,6 @@ RolloutSettings rollout_settings(const ParsedArgs& args) {
   settings.options.mode = parse_reward_mode(args.get("mode", "binary"));
   settings.options.score_every = args.get_int("score-every", 1, 1);
   settings.options.gate = gate_options(args);
-  settings.options.transforms = frame_transforms(args);
   return settings;
 }
 

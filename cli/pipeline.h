@@ -20,8 +20,8 @@ namespace rarm::cli {
 void add_reference_options(ArgParser& parser);
 /// --rollout, --mode, --score-every and add_matching_options'.
 void add_rollout_options(ArgParser& parser);
-/// --track-pace, --start-offset, --relative-slack, --match-colour and --align-view, the session's options beyond
-/// the paper.
+/// --track-pace, --start-offset, --relative-slack (the gate's options beyond the paper) and --match-colour,
+/// --align-view and --rebase-changes (the frame transforms beyond the paper, which reference_options reads).
 void add_matching_options(ArgParser& parser);
 /// What --track-pace, --start-offset and --relative-slack ask for (each off by default). Throws UsageError for a
 /// malformed or negative value.
@@ -41,12 +41,16 @@ struct ReferenceSettings {
 ReferenceSettings reference_settings(const ParsedArgs& args);
 /// What --threads asks for: at least 1, by default one per core. Throws UsageError for a malformed value.
 int thread_count(const ParsedArgs& args);
-/// What --stride, --window-step, --slack and --slack-unit ask for (no pool, no progress callback).
+/// What --stride, --window-step, --slack, --slack-unit and the frame transforms' flags ask for (no pool, no
+/// progress callback).
 /// Throws UsageError for a malformed value.
 ReferenceOptions reference_options(const ParsedArgs& args);
 
-/// The frame transforms --align-view and --match-colour ask for, in the order they apply.
+/// The frame transforms --align-view, --match-colour, --rebase-changes and --focus ask for, in the order they
+/// apply.
 std::vector<std::shared_ptr<const FrameTransform>> frame_transforms(const ParsedArgs& args);
+/// The same without focus: the transforms that map rollouts to the reference.
+std::vector<std::shared_ptr<const FrameTransform>> rollout_transforms(const ParsedArgs& args);
 
 /// What add_rollout_options' options ask for.
 struct RolloutSettings {

@@ -18,7 +18,10 @@ namespace rarm::eval {
 
 /// How rollouts are scored, the same for every comparator.
 struct ScoringOptions {
-  ReferenceOptions reference;  ///< stride, window step and slack; unset fields: the model's defaults
+  ReferenceOptions reference;  ///< stride, window step and slack; unset fields: the model's defaults; no transforms
+  /// The model comparator crops every frame, each reference's and the rollouts', to that reference's
+  /// focus_window (rarm/experimental/focus.h), as a Reference made with focus() does; baselines see whole frames.
+  bool focus = false;
   int score_every = 1;
   int n_threads = 1;
 };

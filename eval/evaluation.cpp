@@ -7,7 +7,7 @@
 #include <memory>
 #include <string>
 
-#include "matched_comparator.h"
+#include "transformed_comparator.h"
 #include "metrics.h"
 #include "rarm/error.h"
 #include "rarm/progress_gate.h"
@@ -383,8 +383,8 @@ std::vector<TaskResult> evaluate(const std::vector<NamedComparator>& comparators
     std::vector<const std::vector<Image>*> reference_frames;
     for (const std::string& path : references) reference_frames.push_back(&videos.get(path));
     for (const NamedComparator& given : comparators) {
-      const RolloutMatching matching{options.align_view, options.match_colour};
-      const NamedComparator comparator = matching.any() ? matched_to_reference(given, matching) : given;
+      const NamedComparator comparator =
+          options.transforms.empty() ? given : transformed_for_reference(given, options.transforms);
       std::unique_ptr<RolloutScorer> scorer;
       try {
         scorer = comparator.calibrate(reference_frames, options.scoring);

@@ -5,6 +5,7 @@
 // probes.
 #pragma once
 
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -43,11 +44,10 @@ struct EvalOptions {
   /// The gate settings (SessionOptions::gate) to replay each mode under: the score rows are the same for all,
   /// so they are computed once. By default one, the paper's rule.
   std::vector<NamedGate> gates = {NamedGate{}};
-  /// Align every rollout to each reference's view, and/or colour-match it, before any comparator scores it, as
-  /// the view_alignment() and colour_matching() session transforms do (matched_comparator.h). With several references
-  /// (rotation) each rollout is then scored once per reference.
-  bool align_view = false;
-  bool match_colour = false;
+  /// Frame transforms every rollout goes through, prepared from each reference, before any comparator scores
+  /// it, as a session on a Reference made with them treats it (transformed_comparator.h). With several
+  /// references (rotation) each rollout is then scored once per reference. None by default.
+  std::vector<std::shared_ptr<const FrameTransform>> transforms;
   /// Called with (rollouts done, rollouts total).
   ProgressCallback progress;
 };

@@ -49,11 +49,13 @@ add_library(rarm
   model/model.cpp
   io/video.cpp
   session/progress_gate.cpp
-  session/colour_match.cpp
+  session/frame_transform.cpp
+  experimental/colour_match.cpp
   session/reference.cpp
   session/session.cpp
-  session/view_align.cpp
-  session/focus.cpp
+  experimental/view_align.cpp
+  experimental/focus.cpp
+  experimental/rebase.cpp
 )
 add_library(rarm::rarm ALIAS rarm)
 rarm_set_warnings(rarm)

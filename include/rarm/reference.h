@@ -11,6 +11,7 @@
 
 #include "rarm/config.h"
 #include "rarm/frame.h"
+#include "rarm/frame_transform.h"
 #include "rarm/model.h"
 #include "rarm/progress_gate.h"
 #include "rarm/thread_pool.h"
@@ -36,9 +37,11 @@ struct ReferenceOptions {
   std::optional<double> slack;
   /// Unit of `slack`; unset = the model's `gate_slack_unit`.
   std::optional<SlackUnit> slack_unit;
-  /// Crop every frame, the reference's and its rollouts', to the square in which the demonstration moves
-  /// (`focus_window`, beyond the paper) before the model sees it.
-  bool focus = false;
+  /// Changes of frames before the model sees them (frame_transform.h), prepared from this demonstration and
+  /// applied, in this order, by every session on the reference; none by default. The options beyond the paper
+  /// that are frame transforms live in rarm/experimental/: `view_alignment()`, `colour_matching()` and
+  /// `focus()`. A reference pays only for the transforms it is given.
+  std::vector<std::shared_ptr<const FrameTransform>> transforms;
   /// Threads for encoding and calibration (ignored when `pool` is set).
   int n_threads = 1;
   /// A caller-owned pool to compute on instead of a pool of `n_threads`.
@@ -52,8 +55,8 @@ struct ReferenceOptions {
 class Reference {
  public:
   /// Encodes `frames` (time order, any size, RGB or BGR). Throws rarm::Error(kArgument) if there are fewer
-  /// than (T−1)·stride + 1 frames, if every frame is blank (is_blank_frame), or naming the frame that is
-  /// invalid.
+  /// than (T−1)·stride + 1 frames, if every frame is blank (is_blank_frame), naming the frame that is
+  /// invalid, or naming the transform that cannot work with this demonstration.
   static std::shared_ptr<const Reference> from_frames(std::shared_ptr<const Model> model,
                                                       const std::vector<FrameView>& frames,
                                                       const ReferenceOptions& options = {});
@@ -85,6 +88,8 @@ class Reference {
   const std::vector<float>& self_scores() const noexcept;
   /// Everything the gate takes from the self-scores (the labels, maxima, thresholds, slack and spread above).
   const GateCalibration& calibration() const noexcept;
+  /// ReferenceOptions::transforms with what each prepared of this demonstration.
+  const std::vector<PreparedTransform>& transforms() const noexcept;
 
  private:
   friend struct detail::ImplAccess;

@@ -7,7 +7,6 @@
 #include <vector>
 
 #include "rarm/frame.h"
-#include "rarm/frame_transform.h"
 #include "rarm/progress_gate.h"
 #include "rarm/reference.h"
 #include "rarm/score_source.h"
@@ -22,11 +21,6 @@ struct SessionOptions {
   /// The gate's options beyond the paper (match tracking, episode offset, relative criterion); all off by
   /// default.
   GateOptions gate;
-  /// Changes of every frame before the model sees it, applied in this order, each set from the episode's first
-  /// frame (frame_transform.h); none by default. The options beyond the paper that are frame transforms live in
-  /// rarm/experimental/: view alignment (`view_alignment()`) and colour matching (`colour_matching()`). They need
-  /// the frames themselves, so `push_encoded` refuses a session with any.
-  std::vector<std::shared_ptr<const FrameTransform>> transforms;
   /// Fill `Step::scores` with the whole score row g(c_t, r_·) at every scored step.
   bool keep_scores = false;
   /// Threads of the session's own pool (ignored when `pool` is set).
@@ -42,8 +36,8 @@ class RewardSession {
  public:
   explicit RewardSession(std::shared_ptr<const Reference> reference, const SessionOptions& options = {});
   /// A session whose score rows come from `source` (score_source.h) instead of a Reference's model: the same
-  /// schedule, blank-frame rule, gate and rewards. `push` and `push_all` take frames as they are:
-  /// `transforms`, `push_encoded` and `push_batch` need a Reference and are refused.
+  /// schedule, blank-frame rule, gate and rewards. `push` and `push_all` take frames as they are (there are no
+  /// frame transforms); `push_encoded` and `push_batch` need a Reference and are refused.
   explicit RewardSession(std::shared_ptr<const ScoreSource> source, const SessionOptions& options = {});
   ~RewardSession();
   RewardSession(RewardSession&&) noexcept;
@@ -58,10 +52,10 @@ class RewardSession {
   std::vector<Step> push_all(const std::vector<FrameView>& frames);
   /// Adds the next frame as its pooled tokens (G²·D floats from `Model::encode_frame(s)` of this session's
   /// model) and returns the Step that pushing the frame itself gives: one camera stream scored against
-  /// several references of one model is then encoded once. Encode the frame cropped to the reference's
-  /// focus (`reference_focus(*reference).crop(frame)`, rarm/experimental/focus.h), as push() does. A vector of
-  /// the wrong size, or holding NaN or ±Inf, is rejected (rarm::Error naming the frame and the value) and
-  /// leaves the session as it was.
+  /// several references of one model is then encoded once. A reference with frame transforms
+  /// (ReferenceOptions::transforms) needs the frames themselves and is refused. A vector of the wrong size, or
+  /// holding NaN or ±Inf, is rejected (rarm::Error naming the frame and the value) and leaves the session as
+  /// it was.
   /// Tokens carry no pixels: the blank-frame rule of push() (is_blank_frame) cannot apply to them.
   Step push_encoded(const std::vector<float>& pooled_frame);
   /// Starts a new episode: progress 0, frame history cleared. The reference stays.
@@ -77,7 +71,8 @@ class RewardSession {
   /// Frames of this episode that went through the encoder, or came encoded, and that a scored clip uses.
   int64_t frames_encoded() const noexcept;
   const SessionOptions& options() const noexcept;
-  /// The episode state of `options().transforms[i]`; null before the episode's first frame or past the last.
+  /// The episode state of the reference's transform i (Reference::transforms); null before the episode's first
+  /// frame or past the last transform.
   const FrameTransform::Episode* transform_state(size_t i) const noexcept;
   /// The Reference of a session made on one; a session on a ScoreSource has none (reference_ptr() is null,
   /// and reference() must not be called).

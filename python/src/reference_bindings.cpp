@@ -19,7 +19,9 @@
 #include "rarm/model.h"
 #include "rarm/reference.h"
 #include "rarm/video.h"
+#include "rarm/experimental/colour_match.h"
 #include "rarm/experimental/focus.h"
+#include "rarm/experimental/rebase.h"
 #include "rarm/experimental/view_align.h"
 
 namespace py = pybind11;
@@ -37,11 +39,19 @@ std::shared_ptr<const Model> model_or_default(const std::shared_ptr<Model>& mode
 // `progress` is called from rarm's threads while the GIL is released, so the callback takes the GIL. It
 // holds a plain handle: the caller's argument keeps the Python callable alive for the whole call, and copies
 // of the std::function then touch no reference count without the GIL.
+// The frame transforms beyond the paper, as Python names them; they apply in this order.
+struct TransformFlags {
+  bool align_view, match_colour, rebase_changes, focus;
+};
+
 ReferenceOptions reference_options(int frame_stride, int window_step, std::optional<double> slack,
-                                   const std::optional<std::string>& slack_unit, bool focus, int threads,
-                                   const py::object& progress) {
+                                   const std::optional<std::string>& slack_unit, const TransformFlags& flags,
+                                   int threads, const py::object& progress) {
   ReferenceOptions options;
-  options.focus = focus;
+  if (flags.align_view) options.transforms.push_back(view_alignment());
+  if (flags.match_colour) options.transforms.push_back(colour_matching());
+  if (flags.rebase_changes) options.transforms.push_back(change_rebasing());
+  if (flags.focus) options.transforms.push_back(rarm::focus());
   options.frame_stride = frame_stride;
   options.window_step = window_step;
   options.slack = slack;
@@ -84,9 +94,15 @@ constexpr const char* kOptionsDoc =
     "Options: frame_stride (frames between a clip's frames; 0 = the model's), window_step (reference clips "
     "start every window_step frames), slack (the gate's Δ; None = the model's), slack_unit (\"score\", "
     "\"spread\" or \"step\": per clip, times its self-score's drop to its adjacent clips, beyond the paper; "
-    "None = the model's), focus (crop every frame to the square in which the demonstration "
-    "moves, beyond the paper), threads, progress (called as progress(done, total): frames encoded, "
-    "then clips calibrated). model=None loads Model.default().";
+    "None = the model's), threads, progress (called as progress(done, total): frames encoded, then clips "
+    "calibrated). Frame transforms, beyond the paper, off by default, applied by every session on the reference "
+    "in this order: align_view (see every frame of an episode through the perspective map under which its first "
+    "frame best correlates with the reference's over what the demonstration keeps still, where that clearly "
+    "improves the correlation), match_colour (the per-channel gain and offset that match an episode's first "
+    "frame's colours to the reference's first frame's), rebase_changes (every frame becomes the reference's first "
+    "frame plus what changed since the episode's first frame), focus (crop every frame, the reference's too, to "
+    "the square in which the demonstration moves). With any, push_encoded is refused. model=None loads "
+    "Model.default().";
 
 }  // namespace
 
@@ -105,9 +121,11 @@ void bind_reference(py::module_& module) {
           "from_frames",
           [](const py::object& frames, const std::shared_ptr<Model>& model, bool bgr, int frame_stride,
              int window_step, std::optional<double> slack, const std::optional<std::string>& slack_unit,
-             bool focus, int threads, const py::object& progress) {
+             bool align_view, bool match_colour, bool rebase_changes, bool focus, int threads,
+             const py::object& progress) {
             const ReferenceOptions options =
-                reference_options(frame_stride, window_step, slack, slack_unit, focus, threads, progress);
+                reference_options(frame_stride, window_step, slack, slack_unit,
+                                  {align_view, match_colour, rebase_changes, focus}, threads, progress);
             const BorrowedFrames borrowed = borrow_frames(frames, bgr);
             std::shared_ptr<const Model> chosen = model_or_default(model);
             py::gil_scoped_release release;
@@ -115,7 +133,8 @@ void bind_reference(py::module_& module) {
           },
           py::arg("frames"), py::arg("model") = nullptr, py::kw_only(), py::arg("bgr") = false,
           py::arg("frame_stride") = 0, py::arg("window_step") = 1, py::arg("slack") = std::nullopt,
-          py::arg("slack_unit") = std::nullopt, py::arg("focus") = false, py::arg("threads") = 1,
+          py::arg("slack_unit") = std::nullopt, py::arg("align_view") = false, py::arg("match_colour") = false,
+          py::arg("rebase_changes") = false, py::arg("focus") = false, py::arg("threads") = 1,
           py::arg("progress") = py::none(),
           (std::string("Encodes a demonstration given as an (N, H, W, 3) uint8 array or a sequence of "
                        "(H, W, 3) frames, RGB (bgr=True: BGR). ") +
@@ -125,9 +144,11 @@ void bind_reference(py::module_& module) {
           "from_file",
           [](const std::filesystem::path& path, const std::shared_ptr<Model>& model, int frame_stride,
              int window_step, std::optional<double> slack, const std::optional<std::string>& slack_unit,
-             bool focus, int threads, const py::object& progress, bool accept_damaged) {
+             bool align_view, bool match_colour, bool rebase_changes, bool focus, int threads,
+             const py::object& progress, bool accept_damaged) {
             const ReferenceOptions options =
-                reference_options(frame_stride, window_step, slack, slack_unit, focus, threads, progress);
+                reference_options(frame_stride, window_step, slack, slack_unit,
+                                  {align_view, match_colour, rebase_changes, focus}, threads, progress);
             std::shared_ptr<const Model> chosen = model_or_default(model);
             py::gil_scoped_release release;
             return mutable_ptr(
@@ -135,6 +156,7 @@ void bind_reference(py::module_& module) {
           },
           py::arg("path"), py::arg("model") = nullptr, py::kw_only(), py::arg("frame_stride") = 0,
           py::arg("window_step") = 1, py::arg("slack") = std::nullopt, py::arg("slack_unit") = std::nullopt,
+          py::arg("align_view") = false, py::arg("match_colour") = false, py::arg("rebase_changes") = false,
           py::arg("focus") = false, py::arg("threads") = 1, py::arg("progress") = py::none(),
           py::arg("accept_damaged") = false,
           (std::string("Reads a video file or a folder of images (see read_frames; accept_damaged as there) "
@@ -182,16 +204,32 @@ void bind_reference(py::module_& module) {
           },
           "g(r_i, r_j), float32 (M, M), row = query clip.")
       .def_property_readonly(
-          "still_share", [](const Reference& r) { return reference_view(r).still_share(); },
-          "Share of the view that no frame changes by more than 3 grey levels: what align_view compares.")
+          "transforms",
+          [](const Reference& r) {
+            std::vector<std::string> names;
+            for (const PreparedTransform& p : r.transforms()) names.emplace_back(p.transform->name());
+            return names;
+          },
+          "The names of the reference's frame transforms, in the order sessions apply them.")
+      .def_property_readonly(
+          "still_share",
+          [](const Reference& r) -> std::optional<double> {
+            const ViewTemplate* view = reference_view(r);
+            return view ? std::optional<double>(view->still_share()) : std::nullopt;
+          },
+          "With align_view: the share of the view that no frame changes by more than 3 grey levels, what "
+          "alignment compares; None without.")
       .def_property_readonly(
           "focus",
           [](const Reference& r) {
-            const FocusWindow& w = reference_focus(r);
+            const FocusWindow w = reference_focus(r);
             return py::make_tuple(w.left, w.top, w.side);
           },
           "(left, top, side) of the square every frame is cropped to, in units of the frame's width and height; "
           "(0, 0, 1), the whole frame, unless made with focus=True.")
+      .def_property_readonly("calibration", &Reference::calibration, py::return_value_policy::reference_internal,
+                             "What the gate takes from the self-scores (a GateCalibration, e.g. for "
+                             "ProgressGate.from_calibration).")
       .def_property_readonly("slack", &Reference::slack, "Δ in score units.")
       .def_property_readonly("score_spread", &Reference::score_spread,
                              "Standard deviation of the off-diagonal self-comparison scores (0 if M = 1).")

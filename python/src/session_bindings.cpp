@@ -17,7 +17,6 @@
 #include "bindings.h"
 #include "frames.h"
 #include "rarm/error.h"
-#include "rarm/experimental/colour_match.h"
 #include "rarm/experimental/view_align.h"
 #include "rarm/session.h"
 
@@ -29,16 +28,11 @@ namespace {
 // A RewardSession as Python holds it. Its calls run without the GIL, so two Python threads could otherwise
 // enter the same (not thread-safe) session at once; `in_use` turns that into an error.
 struct PySession {
-  PySession(std::shared_ptr<Reference> shared_reference, const SessionOptions& options, bool aligns, bool matches)
-      : reference(shared_reference),
-        session(std::move(shared_reference), options),
-        align_view(aligns),
-        match_colour(matches) {}
+  PySession(std::shared_ptr<Reference> shared_reference, const SessionOptions& options)
+      : reference(shared_reference), session(std::move(shared_reference), options) {}
 
   std::shared_ptr<Reference> reference;  // the Python-visible holder of session.reference()
   RewardSession session;
-  bool align_view;    // the experimental transforms the session was given, as Python names them
-  bool match_colour;
   std::atomic<bool> in_use{false};
 };
 
@@ -145,22 +139,19 @@ void bind_session(py::module_& module) {
       "(and per thread); many sessions may share a Model and a Reference.")
       .def(py::init([](std::shared_ptr<Reference> reference, int score_every, const std::string& mode,
                        double track_pace, double start_offset, std::optional<double> relative_slack,
-                       bool match_colour, bool align_view, bool keep_scores, int threads) {
+                       bool keep_scores, int threads) {
              SessionOptions options;
              options.score_every = score_every;
              options.mode = parse_reward_mode(mode);
              options.gate.track_pace = track_pace;
              options.gate.start_offset = start_offset;
              options.gate.relative_slack = relative_slack;
-             if (align_view) options.transforms.push_back(view_alignment());  // before colour matching
-             if (match_colour) options.transforms.push_back(colour_matching());
              options.keep_scores = keep_scores;
              options.n_threads = threads;
-             return std::make_unique<PySession>(std::move(reference), options, align_view, match_colour);
+             return std::make_unique<PySession>(std::move(reference), options);
            }),
            py::arg("reference"), py::kw_only(), py::arg("score_every") = 1, py::arg("mode") = "binary",
            py::arg("track_pace") = 0.0, py::arg("start_offset") = 0.0, py::arg("relative_slack") = py::none(),
-           py::arg("match_colour") = false, py::arg("align_view") = false,
            py::arg("keep_scores") = false, py::arg("threads") = 1,
            "score_every: score every k-th frame once a full clip exists. mode: \"binary\" (the paper), "
            "\"delta\" (rewards sum to the final progress), \"ungated\" or \"similarity\" (ablations). "
@@ -169,15 +160,8 @@ void bind_session(py::module_& module) {
            "an episode by as much as its first clip falls short of the reference's first clips, by at most this "
            "many score spreads (beyond the paper; 0, the default, is off). relative_slack: also accept a match "
            "that stands out of its score row as far as the reference's own does, less this many row deviations "
-           "(beyond the paper; None, the default, is off). match_colour: give every frame of an "
-           "episode the per-channel gain and offset that match its first frame's colours to the reference's "
-           "first frame's (beyond the paper; off by default; push_encoded refuses it). align_view: see every "
-           "frame of an episode through the perspective map under which its first frame best correlates with the "
-           "reference's over what the demonstration keeps still, where that clearly improves the correlation, "
-           "before any colour match (beyond the "
-           "paper; off by default; push_encoded refuses it). keep_scores: fill "
-           "Step.scores. "
-           "threads: the session's own compute threads.")
+           "(beyond the paper; None, the default, is off). keep_scores: fill Step.scores. threads: the session's "
+           "own compute threads. The session applies the reference's frame transforms (Reference.transforms).")
       .def(
           "push",
           [](PySession& s, const py::object& frame, bool bgr) {
@@ -253,23 +237,20 @@ void bind_session(py::module_& module) {
           "`correlation_before` and `correlation_after` (of the first frame with the reference's over the still "
           "view, as it is and through the map found, kept or not) and `homography` (3×3 float64, reference to "
           "rollout coordinates in units of the frame's width and height; the identity when nothing moves). None "
-          "before the first frame or without align_view.")
+          "before the first frame or when the reference has no align_view.")
       .def_property_readonly("reference", [](const PySession& s) { return s.reference; })
       .def_property_readonly("mode", [](const PySession& s) { return reward_mode_name(options_of(s).mode); })
       .def_property_readonly("score_every", [](const PySession& s) { return options_of(s).score_every; })
       .def_property_readonly("track_pace", [](const PySession& s) { return options_of(s).gate.track_pace; })
       .def_property_readonly("start_offset", [](const PySession& s) { return options_of(s).gate.start_offset; })
       .def_property_readonly("relative_slack", [](const PySession& s) { return options_of(s).gate.relative_slack; })
-      .def_property_readonly("match_colour", [](const PySession& s) { return s.match_colour; })
-      .def_property_readonly("align_view", [](const PySession& s) { return s.align_view; })
       .def_property_readonly("keep_scores", [](const PySession& s) { return options_of(s).keep_scores; })
       .def_property_readonly("threads", [](const PySession& s) { return options_of(s).n_threads; })
       .def("__repr__", [](const PySession& s) {  // options only: the state may be changing in another thread
         std::ostringstream text;
         text << "rarm.RewardSession(mode=" << reward_mode_name(options_of(s).mode)
              << ", score_every=" << options_of(s).score_every << ", track_pace=" << options_of(s).gate.track_pace
-             << ", match_colour=" << (s.match_colour ? "True" : "False")
-             << ", align_view=" << (s.align_view ? "True" : "False") << ")";
+             << ")";
         return text.str();
       });
 }

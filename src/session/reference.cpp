@@ -46,11 +46,15 @@ std::shared_ptr<const Reference> Reference::from_frames(std::shared_ptr<const Mo
   impl->frame_count = static_cast<int>(frames.size());
   impl->frame_stride = stride;
   impl->window_step = options.window_step;
-  impl->first_frame_colour = colour_stats(frames.front());
-  impl->view.emplace(frames);
-  if (options.focus) impl->focus = focus_window(*impl->view);
-  std::vector<FrameView> seen;  // the frames as the model sees them
-  for (const FrameView& frame : frames) seen.push_back(impl->focus.crop(frame));
+  impl->transforms = prepare_transforms(options.transforms, frames);
+  std::vector<FrameView> seen = frames;  // the frames as the model sees them
+  // One buffer per frame and transform: a transform's output may point into the one before it.
+  std::vector<std::vector<uint8_t>> changed(frames.size() * impl->transforms.size());
+  for (size_t i = 0; i < impl->transforms.size(); ++i) {
+    for (size_t f = 0; f < seen.size(); ++f) {
+      seen[f] = impl->transforms[i].demonstration->demonstration_frame(seen[f], changed[f * impl->transforms.size() + i]);
+    }
+  }
   const detail::ModelImpl& m = detail::impl_of(*model);
   const int64_t clips = (static_cast<int64_t>(frames.size()) - span - 1) / options.window_step + 1;
   const int64_t total_work = static_cast<int64_t>(frames.size()) + clips;
@@ -118,10 +122,6 @@ float Reference::slack() const noexcept { return impl_->gate.slack; }
 float Reference::score_spread() const noexcept { return impl_->gate.score_spread; }
 const std::vector<float>& Reference::self_scores() const noexcept { return impl_->self_scores; }
 const GateCalibration& Reference::calibration() const noexcept { return impl_->gate; }
-const ColourStats& reference_colour(const Reference& reference) noexcept {
-  return detail::impl_of(reference).first_frame_colour;
-}
-const ViewTemplate& reference_view(const Reference& reference) noexcept { return *detail::impl_of(reference).view; }
-const FocusWindow& reference_focus(const Reference& reference) noexcept { return detail::impl_of(reference).focus; }
+const std::vector<PreparedTransform>& Reference::transforms() const noexcept { return impl_->transforms; }
 
 }  // namespace rarm

@@ -3,14 +3,10 @@
 #pragma once
 
 #include <memory>
-#include <optional>
 #include <vector>
 
 #include "model/comparator.h"
 #include "model/model_impl.h"
-#include "rarm/experimental/colour_match.h"
-#include "rarm/experimental/focus.h"
-#include "rarm/experimental/view_align.h"
 #include "rarm/progress_gate.h"
 #include "rarm/reference.h"
 #include "util/impl_access.h"
@@ -25,9 +21,7 @@ struct ReferenceImpl {
   std::vector<ReferenceClip> clips;  // cached K/V of r_j
   std::vector<float> self_scores;  // M×M, row = query clip
   GateCalibration gate;            // from self_scores
-  ColourStats first_frame_colour;
-  std::optional<ViewTemplate> view;  // set with the rest; optional only for the order of construction
-  FocusWindow focus;
+  std::vector<PreparedTransform> transforms;
 
   const ModelImpl& model_impl() const { return impl_of(*model); }
   int clip_count() const { return static_cast<int>(clips.size()); }

@@ -6,7 +6,6 @@
 #include <set>
 
 #include "model/preprocess.h"
-#include "rarm/experimental/focus.h"
 #include "rarm/progress_gate.h"
 #include "rarm/score_source.h"
 #include "session/reference_impl.h"
@@ -46,10 +45,8 @@ struct RewardSession::State {
   std::vector<PairScratch> pair_scratch;
   std::vector<float> encoding;  // the source's encoding of the frame being pushed
   std::vector<const std::vector<float>*> encoded_clip;
-  // One state per options.transforms entry, set from each episode's first frame; the frames between two
-  // transforms, and the frame as encoded.
-  std::vector<std::unique_ptr<FrameTransform::Episode>> transforms;
-  std::vector<std::vector<uint8_t>> between;
+  // The reference's transforms' states, set from each episode's first frame, and the frame as encoded.
+  EpisodeTransforms transforms;
   std::vector<uint8_t> matched;
 
   State(std::shared_ptr<const Reference> ref, const SessionOptions& opts)
@@ -59,15 +56,10 @@ struct RewardSession::State {
         frame_stride(reference->frame_stride()),
         gate(detail::impl_of(*reference).gate, opts.mode, opts.gate, opts.score_every,
              detail::impl_of(*reference).window_step),
-        kept(static_cast<size_t>(span() + 1)) {
+        kept(static_cast<size_t>(span() + 1)),
+        transforms(reference->transforms()) {
     for (const ReferenceClip& r : this->ref().clips) refs.push_back(&r);
     clip.reserve(clip_length);
-    // A reference a transform cannot work with is refused now rather than at the first frame.
-    for (size_t i = 0; i < opts.transforms.size(); ++i) {
-      RARM_CHECK(opts.transforms[i] != nullptr, ErrorCode::kArgument, "SessionOptions::transforms[", i, "] is null");
-      transforms.push_back(opts.transforms[i]->open(*reference));
-    }
-    between.resize(transforms.size());
   }
 
   State(std::shared_ptr<const ScoreSource> src, const SessionOptions& opts)
@@ -76,32 +68,18 @@ struct RewardSession::State {
         clip_length(source->clip_length()),
         frame_stride(source->frame_stride()),
         gate(source->calibration(), opts.mode, opts.gate, opts.score_every, source->window_step()),
-        kept(static_cast<size_t>(span() + 1)) {
+        kept(static_cast<size_t>(span() + 1)),
+        transforms({}) {
     RARM_CHECK(clip_length >= 1 && frame_stride >= 1, ErrorCode::kArgument,
                "a ScoreSource needs clip_length and frame_stride >= 1, got ", clip_length, " and ", frame_stride);
-    RARM_CHECK(opts.transforms.empty(), ErrorCode::kArgument,
-               "frame transforms need a Reference: a session on a ScoreSource takes its frames as they are");
     encoded_clip.reserve(clip_length);
   }
 
-  // Whether frames are changed before they are encoded.
-  bool transforms_frames() const { return !transforms.empty(); }
-
-  // Frame t = frames_seen + offset as the session encodes it: through the transforms in order, the last one
-  // into `buffer`, each (re)set from the episode's first frame, then cropped to the reference's focus. Throws,
-  // naming the frame, when a transform cannot be set from it.
+  // Frame t = frames_seen + offset as the session encodes it: through the reference's transforms in order, the
+  // last one into `buffer`, each (re)set from the episode's first frame. Throws, naming the frame, when a
+  // transform cannot be set from it.
   FrameView as_encoded(const FrameView& frame, int64_t offset, std::vector<uint8_t>& buffer) {
-    return reference_focus(*reference).crop(transformed(frame, offset, buffer));
-  }
-
-  FrameView transformed(const FrameView& frame, int64_t offset, std::vector<uint8_t>& buffer) {
-    const bool first = frames_seen + offset == 0;
-    FrameView out = frame;
-    for (size_t i = 0; i < transforms.size(); ++i) {
-      if (first) transforms[i]->start(out);
-      out = transforms[i]->apply(out, i + 1 < transforms.size() ? between[i] : buffer);
-    }
-    return out;
+    return transforms.apply(frame, frames_seen + offset == 0, buffer);
   }
 
   const detail::ReferenceImpl& ref() const { return detail::impl_of(*reference); }
@@ -235,8 +213,8 @@ Step RewardSession::push_encoded(const std::vector<float>& pooled_frame) {
   State& s = *state_;
   RARM_CHECK(!s.source, ErrorCode::kArgument,
              "push_encoded takes a model's tokens: use push() on a session on a ScoreSource");
-  RARM_CHECK(!s.transforms_frames(), ErrorCode::kArgument, "push_encoded gets encoded tokens, which frame "
-             "transforms cannot change: use push() or a session without transforms");
+  RARM_CHECK(s.transforms.empty(), ErrorCode::kArgument, "push_encoded gets encoded tokens, which the reference's "
+             "frame transforms cannot change: use push(), or a reference without transforms");
   // Kept, a non-finite value would make every clip it joins throw, blaming the checkpoint, until reset().
   const int dim = s.config().encoder_dim;
   for (size_t i = 0; i < pooled_frame.size(); ++i) {
@@ -348,7 +326,7 @@ int64_t RewardSession::frames_seen() const noexcept { return state_->frames_seen
 int64_t RewardSession::frames_encoded() const noexcept { return state_->frames_encoded; }
 const SessionOptions& RewardSession::options() const noexcept { return state_->options; }
 const FrameTransform::Episode* RewardSession::transform_state(size_t i) const noexcept {
-  return state_->frames_seen > 0 && i < state_->transforms.size() ? state_->transforms[i].get() : nullptr;
+  return state_->frames_seen > 0 && i < state_->transforms.size() ? &state_->transforms.episode(i) : nullptr;
 }
 const Reference& RewardSession::reference() const noexcept { return *state_->reference; }
 const std::shared_ptr<const Reference>& RewardSession::reference_ptr() const noexcept {

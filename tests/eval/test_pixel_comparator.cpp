@@ -258,9 +258,6 @@ TEST(PixelScoreSource, BlankFramesEarnNothingAndModelOnlyCallsAreRefused) {
   ThreadPool pool(1);
   EXPECT_THROW(RewardSession::push_batch({&session}, {video[0].view()}, pool), Error);
   EXPECT_EQ(session.frames_seen(), 0);
-  SessionOptions aligned;
-  aligned.transforms.push_back(view_alignment());
-  EXPECT_THROW(RewardSession(source, aligned), Error);
   EXPECT_THROW(RewardSession(std::shared_ptr<const ScoreSource>()), Error);
   EXPECT_THROW(pixel_score_source({video.begin(), video.begin() + kSpan}, clip_shape()), Error);
 }
@@ -312,12 +309,12 @@ TEST(PixelComparatorEvaluation, AColourMatchedEvalNamesTheVideoItCannotMatch) {
   const std::string dark = write_folder("dark_start", dark_start);
   EvalOptions options;
   options.audit = false;
-  options.match_colour = true;
+  options.transforms = {colour_matching()};
   try {
     evaluate({pixel_comparator(clip_shape())}, {{"slide", forward, {forward}, {dark}}}, options);
     FAIL() << "a rollout with a flat first frame was colour-matched";
   } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find(dark + ": colour matching: the rollout's first frame has no spread"),
+    EXPECT_NE(std::string(e.what()).find(dark + ": colour matching: the episode's first frame has no spread"),
               std::string::npos) << e.what();
   }
   // As the reference it is refused at calibration, which names the reference's video.
@@ -328,7 +325,7 @@ TEST(PixelComparatorEvaluation, AColourMatchedEvalNamesTheVideoItCannotMatch) {
     EXPECT_NE(std::string(e.what()).find(dark + ": colour matching: the reference's first frame has no spread"),
               std::string::npos) << e.what();
   }
-  options.match_colour = false;
+  options.transforms.clear();
   EXPECT_NO_THROW(evaluate({pixel_comparator(clip_shape())}, {{"slide", forward, {forward}, {dark}}}, options));
 }
 
@@ -338,7 +335,7 @@ TEST(PixelComparatorEvaluation, AnAlignedEvalNamesTheReferenceItCannotAlignTo) {
   const std::string forward = write_folder("forward_for_aligning", moving_square());
   EvalOptions options;
   options.audit = false;
-  options.align_view = true;
+  options.transforms = {view_alignment()};
   try {
     evaluate({pixel_comparator(clip_shape())}, {{"slide", forward, {forward}, {forward}}}, options);
     FAIL() << "a reference without contrast in its still view was aligned to";
@@ -346,7 +343,7 @@ TEST(PixelComparatorEvaluation, AnAlignedEvalNamesTheReferenceItCannotAlignTo) {
     EXPECT_NE(std::string(e.what()).find(forward + ": view alignment: the reference's first frame has no contrast"),
               std::string::npos) << e.what();
   }
-  options.align_view = false;
+  options.transforms.clear();
   EXPECT_NO_THROW(evaluate({pixel_comparator(clip_shape())}, {{"slide", forward, {forward}, {forward}}}, options));
 }
 

@@ -7,7 +7,7 @@
 
 #include <gtest/gtest.h>
 
-#include "matched_comparator.h"
+#include "transformed_comparator.h"
 #include "model_comparator.h"
 #include "testutil/moving_square.h"
 #include "rarm/experimental/colour_match.h"
@@ -120,7 +120,7 @@ TEST(ColourMatchedComparator, ScoresARelitRolloutAsTheCleanOne) {
   }
   const std::vector<Image> other_reference = testing::moving_square(4);
   const eval::NamedComparator plain = eval::model_comparator("model", model);
-  const eval::NamedComparator matched = eval::matched_to_reference(plain, eval::RolloutMatching{false, true});
+  const eval::NamedComparator matched = eval::transformed_for_reference(plain, {colour_matching()});
   EXPECT_EQ(matched.name, "model");
   const auto plain_scorer = plain.calibrate({&clean, &other_reference}, {});
   const auto matched_scorer = matched.calibrate({&clean, &other_reference}, {});

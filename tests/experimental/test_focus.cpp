@@ -140,7 +140,7 @@ class FocusedSessionTest : public ::testing::Test {
     demonstration_ = slide(40, 50, 2, 17);
     rollout_ = slide(44, 52, 2, 17);
     ReferenceOptions focusing;
-    focusing.focus = true;
+    focusing.transforms = {focus()};
     focused_ = Reference::from_frames(model_, views(demonstration_), focusing);
     window_ = reference_focus(*focused_);
     cropped_demonstration_ = cropped_copies(demonstration_, window_);
@@ -167,28 +167,27 @@ TEST_F(FocusedSessionTest, ScoresAsTheFramesCroppedByHand) {
   expect_same_steps(push_each(one_by_one, rollout_), expected);
   expect_same_steps(all.push_all(views(rollout_)), expected);
 
-  // Vectorised, beside a session of an unfocused reference, and from tokens of the cropped frames.
+  // Vectorised, beside a session of an unfocused reference. Tokens carry no frame to crop: refused.
   const auto unfocused = Reference::from_frames(model_, views(demonstration_));
   RewardSession batched(focused_, options_), plain(unfocused, options_), plain_alone(unfocused, options_),
       encoded(focused_, options_);
   ThreadPool pool(1);
-  std::vector<Step> from_batch, from_plain, from_tokens;
+  std::vector<Step> from_batch, from_plain;
   for (const Image& frame : rollout_) {
     const auto steps = RewardSession::push_batch({&batched, &plain}, {frame.view(), frame.view()}, pool);
     from_batch.push_back(steps[0]);
     from_plain.push_back(steps[1]);
-    from_tokens.push_back(encoded.push_encoded(model_->encode_frame(window_.crop(frame.view()), pool)));
   }
   expect_same_steps(from_batch, expected);
-  expect_same_steps(from_tokens, expected);
   expect_same_steps(from_plain, push_each(plain_alone, rollout_));
+  EXPECT_THROW(encoded.push_encoded(model_->encode_frame(window_.crop(rollout_[0].view()), pool)), Error);
 }
 
 // rarm eval's model comparator encodes each rollout frame cropped to each reference's window.
 TEST_F(FocusedSessionTest, EvalScoresTheCroppedFrames) {
   const eval::NamedComparator model = eval::model_comparator("model", model_);
   eval::ScoringOptions focusing;
-  focusing.reference.focus = true;
+  focusing.focus = true;
   const std::vector<Image> other = slide(20, 80, 3, 17);  // a second reference with another window
   const auto scorer = model.calibrate({&demonstration_, &other}, focusing);
   const auto plain_scorer = model.calibrate({&demonstration_}, {});

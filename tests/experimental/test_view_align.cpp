@@ -10,7 +10,7 @@
 
 #include <gtest/gtest.h>
 
-#include "matched_comparator.h"
+#include "transformed_comparator.h"
 #include "model_comparator.h"
 #include "rarm/error.h"
 #include "rarm/reference.h"
@@ -253,9 +253,13 @@ class AlignedSessionTest : public ::testing::Test {
     clean_ = sliding(nullptr);
     moved_ = sliding(&kMove);
     reference_ = Reference::from_frames(model_, views(clean_));
+    aligned_reference_ = with_transforms({view_alignment()});
     plain_.keep_scores = true;
-    aligning_ = plain_;
-    aligning_.transforms.push_back(view_alignment());
+  }
+  std::shared_ptr<const Reference> with_transforms(std::vector<std::shared_ptr<const FrameTransform>> transforms) {
+    ReferenceOptions options;
+    options.transforms = std::move(transforms);
+    return Reference::from_frames(model_, views(clean_), options);
   }
   std::vector<Step> push_each(RewardSession& session, const std::vector<Image>& frames) {
     std::vector<Step> steps;
@@ -265,14 +269,14 @@ class AlignedSessionTest : public ::testing::Test {
 
   std::shared_ptr<const Model> model_;
   std::vector<Image> clean_, moved_;
-  std::shared_ptr<const Reference> reference_;
-  SessionOptions plain_, aligning_;
+  std::shared_ptr<const Reference> reference_, aligned_reference_;
+  SessionOptions plain_;
 };
 
 // The reference replayed by the moved camera: aligned, it scores nearly as the reference itself does, however
 // it is pushed; a reset lets the next episode's first frame set a new alignment.
 TEST_F(AlignedSessionTest, AlignedReplayScoresAsTheReference) {
-  RewardSession clean(reference_, plain_), unaligned(reference_, plain_), aligned(reference_, aligning_);
+  RewardSession clean(reference_, plain_), unaligned(reference_, plain_), aligned(aligned_reference_, plain_);
   EXPECT_EQ(view_alignment_of(aligned), nullptr);
   const std::vector<Step> expected = push_each(clean, clean_);
   const std::vector<Step> with = push_each(aligned, moved_);
@@ -284,9 +288,9 @@ TEST_F(AlignedSessionTest, AlignedReplayScoresAsTheReference) {
   // Not 0: resampling, and the edges the moved camera did not see, which repeat its edge pixels.
   EXPECT_LT(score_distance(with, expected), 0.5 * without);
 
-  RewardSession all(reference_, aligning_);
+  RewardSession all(aligned_reference_, plain_);
   EXPECT_EQ(score_distance(all.push_all(views(moved_)), with), 0.0);
-  RewardSession batch_aligned(reference_, aligning_), batch_plain(reference_, plain_);
+  RewardSession batch_aligned(aligned_reference_, plain_), batch_plain(reference_, plain_);
   ThreadPool pool(1);
   std::vector<Step> from_aligned, from_plain;
   for (size_t t = 0; t < moved_.size(); ++t) {
@@ -311,16 +315,15 @@ TEST_F(AlignedSessionTest, AligningAndColourMatchingTogether) {
   for (Image& frame : relit) {
     for (uint8_t& v : frame.rgb) v = static_cast<uint8_t>(std::lround(0.8 * v + 20));
   }
-  SessionOptions both = aligning_;
-  both.transforms.push_back(colour_matching());
-  RewardSession clean(reference_, plain_), aligned_only(reference_, aligning_), matched(reference_, both);
+  RewardSession clean(reference_, plain_), aligned_only(aligned_reference_, plain_),
+      matched(with_transforms({view_alignment(), colour_matching()}), plain_);
   const std::vector<Step> expected = push_each(clean, clean_);
   const double one_map = score_distance(push_each(aligned_only, relit), expected);
   EXPECT_LT(score_distance(push_each(matched, relit), expected), 0.5 * one_map);
 }
 
 TEST_F(AlignedSessionTest, RefusesEncodedFramesAndNamesAFlatFirstFrame) {
-  RewardSession session(reference_, aligning_);
+  RewardSession session(aligned_reference_, plain_);
   const Image flat{kWidth, kHeight, std::vector<uint8_t>(kWidth * kHeight * 3, 90)};
   try {
     session.push(flat.view());
@@ -338,7 +341,7 @@ TEST_F(AlignedSessionTest, RefusesEncodedFramesAndNamesAFlatFirstFrame) {
     session.push_encoded(model_->encode_frame(clean_[0].view(), pool));
     FAIL() << "push_encoded accepted tokens in an aligning session";
   } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("which frame transforms cannot change"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("frame transforms cannot change"), std::string::npos) << e.what();
   }
 }
 
@@ -347,7 +350,7 @@ TEST(AlignedComparator, ScoresTheAlignedFrames) {
   const auto model = Model::load(std::string(RARM_TEST_DATA_DIR) + "/tiny_model.safetensors");
   const std::vector<Image> clean = sliding(nullptr), moved = sliding(&kMove);
   const eval::NamedComparator plain = eval::model_comparator("model", model);
-  const eval::NamedComparator aligning = eval::matched_to_reference(plain, eval::RolloutMatching{true, false});
+  const eval::NamedComparator aligning = eval::transformed_for_reference(plain, {view_alignment()});
   EXPECT_EQ(aligning.name, "model");
   const auto plain_scorer = plain.calibrate({&clean}, {});
   const auto aligning_scorer = aligning.calibrate({&clean}, {});

@@ -119,12 +119,13 @@ Allocations count_while_stepping(Precision precision, int threads, int score_eve
     const auto& frame = maps == FrameMaps::kView ? frames.front() : frames[t];
     reference_views.push_back({frame.data(), size, size, 0, PixelFormat::kRGB});
   }
-  const auto reference = Reference::from_frames(model, reference_views);
+  ReferenceOptions reference_options;
+  if (maps == FrameMaps::kColour) reference_options.transforms.push_back(colour_matching());
+  if (maps == FrameMaps::kView) reference_options.transforms.push_back(view_alignment());
+  const auto reference = Reference::from_frames(model, reference_views, reference_options);
   SessionOptions options;
   options.n_threads = threads;
   options.score_every = score_every;
-  if (maps == FrameMaps::kColour) options.transforms.push_back(colour_matching());
-  if (maps == FrameMaps::kView) options.transforms.push_back(view_alignment());
   Allocations counted;
   const long workers_before = g_worker_allocations.load();
   {

@@ -362,13 +362,20 @@ std::vector<std::vector<uint8_t>> relit(std::vector<std::vector<uint8_t>> frames
 
 // The reference replayed under other light: matched, it scores as the reference itself does, whichever way
 // it is pushed; unmatched, it does not. A reset lets the next episode's first frame set a new match.
+// The reference's frames made into a reference that colour-matches its rollouts.
+std::shared_ptr<const Reference> colour_matched(const std::shared_ptr<const Model>& model,
+                                                const std::vector<std::vector<uint8_t>>& frames) {
+  ReferenceOptions options;
+  options.transforms.push_back(colour_matching());
+  return Reference::from_frames(model, views(frames), options);
+}
+
 TEST_F(SessionTest, ColourMatchingUndoesAChangeOfLight) {
   SessionOptions plain;
   plain.keep_scores = true;
-  SessionOptions matching = plain;
-  matching.transforms.push_back(colour_matching());
+  const auto matching = colour_matched(model_, reference_frames_);
   const auto lit = relit(reference_frames_);
-  RewardSession clean(reference_, plain), unmatched(reference_, plain), matched(reference_, matching);
+  RewardSession clean(reference_, plain), unmatched(reference_, plain), matched(matching, plain);
   std::vector<Step> expected, without, with;
   for (size_t t = 0; t < lit.size(); ++t) {
     expected.push_back(clean.push(views(reference_frames_)[t]));
@@ -380,10 +387,10 @@ TEST_F(SessionTest, ColourMatchingUndoesAChangeOfLight) {
   for (size_t t = 0; t < expected.size(); ++t) differing += without[t].scores != expected[t].scores;
   EXPECT_GT(differing, 0u) << "the change of light does not change the unmatched scores";
 
-  RewardSession all(reference_, matching);
+  RewardSession all(matching, plain);
   expect_same_steps(all.push_all(views(lit)), expected);
 
-  RewardSession batch_matched(reference_, matching), batch_plain(reference_, plain);
+  RewardSession batch_matched(matching, plain), batch_plain(reference_, plain);
   ThreadPool pool(1);
   std::vector<Step> from_matched, from_plain;
   for (size_t t = 0; t < lit.size(); ++t) {
@@ -404,12 +411,11 @@ TEST_F(SessionTest, ColourMatchingUndoesAChangeOfLight) {
 TEST_F(SessionTest, ColourMatchingNamesAFlatFirstFrameAndRefusesEncodedFrames) {
   SessionOptions plain;
   plain.keep_scores = true;
-  SessionOptions matching = plain;
-  matching.transforms.push_back(colour_matching());
+  const auto matching = colour_matched(model_, reference_frames_);
   const std::vector<uint8_t> grey(48 * 40 * 3, 128);
   const FrameView flat{grey.data(), 48, 40, 0, PixelFormat::kRGB};
 
-  RewardSession session(reference_, matching);
+  RewardSession session(matching, plain);
   try {
     session.push(flat);
     FAIL() << "a flat first frame was accepted";
@@ -432,9 +438,9 @@ TEST_F(SessionTest, ColourMatchingNamesAFlatFirstFrameAndRefusesEncodedFrames) {
     session.push_encoded(encoded);
     FAIL() << "push_encoded accepted tokens in a colour-matching session";
   } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("which frame transforms cannot change"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("frame transforms cannot change"), std::string::npos) << e.what();
   }
-  RewardSession other(reference_, matching);
+  RewardSession other(matching, plain);
   try {
     RewardSession::push_batch({&other}, {flat}, pool);
     FAIL() << "push_batch accepted a flat first frame";
@@ -444,14 +450,13 @@ TEST_F(SessionTest, ColourMatchingNamesAFlatFirstFrameAndRefusesEncodedFrames) {
 
   auto flat_start = reference_frames_;
   flat_start[0] = grey;
-  const auto flat_reference = Reference::from_frames(model_, views(flat_start));
-  EXPECT_NO_THROW(RewardSession(flat_reference, plain));
+  EXPECT_NO_THROW(Reference::from_frames(model_, views(flat_start)));
   try {
-    RewardSession refused(flat_reference, matching);
+    colour_matched(model_, flat_start);
     FAIL() << "a reference with a flat first frame was accepted for colour matching";
   } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("the reference's first frame has no spread"), std::string::npos)
-        << e.what();
+    EXPECT_NE(std::string(e.what()).find("colour matching: the reference's first frame has no spread"),
+              std::string::npos) << e.what();
   }
 }
 

@@ -11,7 +11,6 @@
 
 #include "rarm/frame.h"
 #include "rarm/frame_transform.h"
-#include "rarm/reference.h"
 
 namespace rarm {
 
@@ -53,12 +52,9 @@ class ColourMatch {
   std::array<std::array<uint8_t, 256>, 3> table_{};  // per RGB channel: the mapped value of each level
 };
 
-/// Colour statistics of the reference's first frame, which colour matching matches rollouts to.
-const ColourStats& reference_colour(const Reference& reference) noexcept;
-
-/// Colour matching as a session's frame transform (SessionOptions::transforms): each episode's frames get the
-/// gain and offset that give its first frame the reference's first frame's colour statistics. `open` refuses a
-/// reference whose first frame has a flat channel; `push_encoded` refuses a session with it.
+/// Colour matching as a frame transform (ReferenceOptions::transforms): each episode's frames get the gain and
+/// offset that give its first frame the reference's first frame's colour statistics. `prepare` refuses a
+/// reference whose first frame has a flat channel.
 std::shared_ptr<const FrameTransform> colour_matching();
 
 }  // namespace rarm

@@ -6,6 +6,7 @@
 #pragma once
 
 #include "rarm/frame.h"
+#include "rarm/frame_transform.h"
 #include "rarm/experimental/view_align.h"
 #include "rarm/reference.h"
 
@@ -37,9 +38,11 @@ struct FocusWindow {
 /// The whole frame when nothing moves.
 FocusWindow focus_window(const ViewTemplate& view);
 
-/// The part of every frame the model sees: the whole frame unless the reference was made with `focus`.
-/// Sessions crop their frames to it after their transforms; tokens given to `push_encoded` must be of frames
-/// cropped to it.
-const FocusWindow& reference_focus(const Reference& reference) noexcept;
+/// Focus as a frame transform (ReferenceOptions::transforms): the reference's frames and every episode's are
+/// cropped to the demonstration's focus_window. Put it after the transforms that map rollouts to the reference.
+std::shared_ptr<const FrameTransform> focus();
+
+/// The part of every frame the model sees: the whole frame unless the reference was made with `focus()`.
+FocusWindow reference_focus(const Reference& reference) noexcept;
 
 }  // namespace rarm

@@ -97,13 +97,14 @@ class ViewAlignment {
   std::array<double, 9> homography_{1, 0, 0, 0, 1, 0, 0, 0, 1};
 };
 
-/// The reference's first frame and still view, which view alignment aligns rollouts to.
-const ViewTemplate& reference_view(const Reference& reference) noexcept;
-
-/// View alignment as a session's frame transform (SessionOptions::transforms): each episode's frames are mapped
-/// by the perspective map its first frame sets (ViewAlignment). Put it before colour matching. `open` refuses a
-/// reference with too little still view; `push_encoded` refuses a session with it.
+/// View alignment as a frame transform (ReferenceOptions::transforms): each episode's frames are mapped by the
+/// perspective map its first frame sets (ViewAlignment). Put it before colour matching. `prepare` refuses a
+/// reference with too little still view.
 std::shared_ptr<const FrameTransform> view_alignment();
+
+/// The first frame and still view that `reference`'s view alignment aligns rollouts to; null when the reference
+/// was made without view alignment.
+const ViewTemplate* reference_view(const Reference& reference) noexcept;
 
 class RewardSession;
 /// The map the episode's first frame set in `session`'s view alignment; null before the episode's first frame

@@ -386,27 +386,45 @@ def test_track_pace_reaches_the_session(reference, rollout):
     session = rarm.RewardSession(reference, track_pace=1e6, keep_scores=True)
     assert (session.track_pace, rarm.RewardSession(reference).track_pace) == (1e6, 0.0)
     assert repr(rarm.RewardSession(reference, track_pace=2.0)) == \
-        "rarm.RewardSession(mode=binary, score_every=1, track_pace=2, match_colour=False, align_view=False)"
+        "rarm.RewardSession(mode=binary, score_every=1, track_pace=2)"
     assert_same_steps(session.push_all(rollout), rarm.RewardSession(reference, keep_scores=True).push_all(rollout))
     with pytest.raises(rarm.Error, match="track_pace"):
         rarm.RewardSession(reference, track_pace=-1.0)
 
 
-def test_match_colour_reaches_the_session(model, reference, demo):
-    # The matching itself is tested in C++ (test_colour_match, test_session); here: the option arrives. The
-    # demonstration with its blue channel 20 lower (no level saturates) is matched back to it exactly.
+def test_gate_options_reach_the_session(reference, rollout):
+    # The options themselves are tested on hand-made rows in C++ (test_gate_options); here: they arrive.
+    session = rarm.RewardSession(reference, start_offset=2.0, relative_slack=1.5)
+    assert (session.start_offset, session.relative_slack) == (2.0, 1.5)
+    assert (rarm.RewardSession(reference).start_offset, rarm.RewardSession(reference).relative_slack) == (0.0, None)
+    with pytest.raises(rarm.Error, match="start_offset"):
+        rarm.RewardSession(reference, start_offset=-1.0)
+    with pytest.raises(rarm.Error, match="relative_slack"):
+        rarm.RewardSession(reference, relative_slack=float("nan"))
+    gate = rarm.ProgressGate.from_calibration(reference.calibration, start_offset=1e6)
+    row = np.asarray(reference.self_scores[0]) - 10.0  # every score far below its threshold
+    assert gate.score(row).confident and gate.offset == pytest.approx(reference.thresholds[0] - row[0], rel=1e-5)
+    assert len(reference.calibration.self_standout) == reference.clip_count
+
+
+def test_frame_transforms_are_the_references(model, reference, demo):
+    # The transforms themselves are tested in C++ (test_colour_match, test_rebase, test_session); here: the options
+    # arrive, and every session on the reference applies them. The demonstration with its blue channel 20 lower
+    # (no level saturates) is matched back to it exactly, by colour matching and by change rebasing alike.
     relit = demo.copy()
     relit[..., 2] -= 20
-    matched = rarm.RewardSession(reference, match_colour=True, keep_scores=True)
-    assert (matched.match_colour, rarm.RewardSession(reference).match_colour) == (True, False)
-    assert repr(matched) == \
-        "rarm.RewardSession(mode=binary, score_every=1, track_pace=0, match_colour=True, align_view=False)"
     clean = rarm.RewardSession(reference, keep_scores=True).push_all(demo)
-    assert_same_steps(matched.push_all(relit), clean)
+    for option, name in (("match_colour", "colour matching"), ("rebase_changes", "change rebasing")):
+        transformed = rarm.Reference.from_frames(demo, model, **{option: True})
+        assert transformed.transforms == [name] and reference.transforms == []
+        session = rarm.RewardSession(transformed, keep_scores=True)
+        assert_same_steps(session.push_all(relit), clean)
+        with pytest.raises(rarm.Error, match="frame transforms cannot change"):
+            session.push_encoded(model.encode_frame(demo[0]))
     unmatched = rarm.RewardSession(reference, keep_scores=True).push_all(relit)
     assert [step_fields(s) for s in unmatched] != [step_fields(s) for s in clean]
-    with pytest.raises(rarm.Error, match="which frame transforms cannot change"):
-        matched.push_encoded(model.encode_frame(demo[0]))
+    both = rarm.Reference.from_frames(demo, model, align_view=True, match_colour=True, rebase_changes=True, focus=True)
+    assert both.transforms == ["view alignment", "colour matching", "change rebasing", "focus"]
 
 
 def striped_scene(n):
@@ -428,15 +446,14 @@ def test_align_view_reaches_the_session(model):
     scene = striped_scene(14)
     moved = np.pad(scene[:, :, 3:], ((0, 0), (0, 0), (0, 3), (0, 0)), mode="edge")
     reference = rarm.Reference.from_frames(scene, model)
+    aligning = rarm.Reference.from_frames(scene, model, align_view=True)
 
-    def scores(frames, **options):
-        steps = rarm.RewardSession(reference, keep_scores=True, **options).push_all(frames)
+    def scores(frames, ref=reference):
+        steps = rarm.RewardSession(ref, keep_scores=True).push_all(frames)
         return np.array([s.scores for s in steps if s.scored])
 
-    assert 0.5 < reference.still_share < 0.9  # the square's path moves
-    aligned = rarm.RewardSession(reference, align_view=True)
-    assert (aligned.align_view, rarm.RewardSession(reference).align_view) == (True, False)
-    assert repr(aligned).endswith("match_colour=False, align_view=True)")
+    assert 0.5 < aligning.still_share < 0.9 and reference.still_share is None  # the square's path moves
+    aligned = rarm.RewardSession(aligning)
     assert aligned.view_alignment is None
     aligned.push(moved[0])
     found = aligned.view_alignment
@@ -450,9 +467,9 @@ def test_align_view_reaches_the_session(model):
     assert not aligned.view_alignment["moves"]
     assert np.array_equal(aligned.view_alignment["homography"], np.eye(3))
     clean = scores(scene)
-    assert np.array_equal(scores(scene, align_view=True), clean)
-    assert np.abs(scores(moved, align_view=True) - clean).sum() < 0.5 * np.abs(scores(moved) - clean).sum()
-    with pytest.raises(rarm.Error, match="which frame transforms cannot change"):
+    assert np.array_equal(scores(scene, aligning), clean)
+    assert np.abs(scores(moved, aligning) - clean).sum() < 0.5 * np.abs(scores(moved) - clean).sum()
+    with pytest.raises(rarm.Error, match="frame transforms cannot change"):
         aligned.push_encoded(model.encode_frame(scene[0]))
 
 

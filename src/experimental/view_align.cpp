@@ -190,6 +190,11 @@ namespace {
 
 class ViewAlignmentTransform final : public FrameTransform {
  public:
+  struct Target final : Demonstration {
+    explicit Target(const std::vector<FrameView>& frames) : view(frames) {}
+    ViewTemplate view;
+  };
+
   class Episode final : public FrameTransform::Episode {
    public:
     explicit Episode(const ViewTemplate& reference) : reference_(reference) {}
@@ -202,13 +207,20 @@ class ViewAlignmentTransform final : public FrameTransform {
     const ViewAlignment* alignment() const { return alignment_ ? &*alignment_ : nullptr; }
 
    private:
-    const ViewTemplate& reference_;  // the Reference outlives its sessions
+    const ViewTemplate& reference_;  // the Demonstration outlives its episodes
     std::optional<ViewAlignment> alignment_;
   };
 
-  std::unique_ptr<FrameTransform::Episode> open(const Reference& reference) const override {
-    reference_view(reference).check_alignable();
-    return std::make_unique<Episode>(reference_view(reference));
+  const char* name() const override { return "view alignment"; }
+
+  std::shared_ptr<const Demonstration> prepare(const std::vector<FrameView>& frames) const override {
+    auto target = std::make_shared<Target>(frames);
+    target->view.check_alignable();
+    return target;
+  }
+
+  std::unique_ptr<FrameTransform::Episode> open(const Demonstration& demonstration) const override {
+    return std::make_unique<Episode>(dynamic_cast<const Target&>(demonstration).view);
   }
 };
 
@@ -216,8 +228,18 @@ class ViewAlignmentTransform final : public FrameTransform {
 
 std::shared_ptr<const FrameTransform> view_alignment() { return std::make_shared<const ViewAlignmentTransform>(); }
 
+const ViewTemplate* reference_view(const Reference& reference) noexcept {
+  for (const PreparedTransform& p : reference.transforms()) {
+    if (const auto* target = dynamic_cast<const ViewAlignmentTransform::Target*>(p.demonstration.get())) {
+      return &target->view;
+    }
+  }
+  return nullptr;
+}
+
 const ViewAlignment* view_alignment_of(const RewardSession& session) {
-  for (size_t i = 0; i < session.options().transforms.size(); ++i) {
+  if (!session.reference_ptr()) return nullptr;
+  for (size_t i = 0; i < session.reference().transforms().size(); ++i) {
     if (const auto* episode = dynamic_cast<const ViewAlignmentTransform::Episode*>(session.transform_state(i))) {
       return episode->alignment();
     }

@@ -82,6 +82,11 @@ namespace {
 
 class ColourMatching final : public FrameTransform {
  public:
+  // The colour statistics of the demonstration's first frame.
+  struct Target final : Demonstration {
+    ColourStats colour;
+  };
+
   class Episode final : public FrameTransform::Episode {
    public:
     explicit Episode(const ColourStats& reference) : reference_(reference) {}
@@ -93,13 +98,22 @@ class ColourMatching final : public FrameTransform {
     }
 
    private:
-    const ColourStats& reference_;  // the Reference outlives its sessions
+    const ColourStats& reference_;  // the Demonstration outlives its episodes
     std::optional<ColourMatch> match_;
   };
 
-  std::unique_ptr<FrameTransform::Episode> open(const Reference& reference) const override {
-    check_colour_spread(reference_colour(reference), "the reference's first frame");
-    return std::make_unique<Episode>(reference_colour(reference));
+  const char* name() const override { return "colour matching"; }
+
+  std::shared_ptr<const Demonstration> prepare(const std::vector<FrameView>& frames) const override {
+    RARM_CHECK(!frames.empty(), ErrorCode::kArgument, "colour matching: the reference has no frames");
+    auto target = std::make_shared<Target>();
+    target->colour = colour_stats(frames.front());
+    check_colour_spread(target->colour, "the reference's first frame");
+    return target;
+  }
+
+  std::unique_ptr<FrameTransform::Episode> open(const Demonstration& demonstration) const override {
+    return std::make_unique<Episode>(dynamic_cast<const Target&>(demonstration).colour);
   }
 };
 

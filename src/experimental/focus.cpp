@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <utility>
+#include <memory>
 #include <vector>
 
 namespace rarm {
@@ -52,6 +53,51 @@ FocusWindow focus_window(const ViewTemplate& view) {
   auto start = [&](int lo, int hi) { return std::clamp((lo + hi + 1 - side) / 2, 0, kAlignmentSize - side); };
   return {static_cast<double>(start(x0, x1)) / kAlignmentSize, static_cast<double>(start(y0, y1)) / kAlignmentSize,
           static_cast<double>(side) / kAlignmentSize};
+}
+
+namespace {
+
+class Focus final : public FrameTransform {
+ public:
+  struct Target final : Demonstration {
+    FocusWindow window;
+    FrameView demonstration_frame(const FrameView& frame, std::vector<uint8_t>&) const override {
+      return window.crop(frame);
+    }
+  };
+
+  class Episode final : public FrameTransform::Episode {
+   public:
+    explicit Episode(const FocusWindow& window) : window_(window) {}
+    void start(const FrameView&) override {}
+    FrameView apply(const FrameView& frame, std::vector<uint8_t>&) const override { return window_.crop(frame); }
+
+   private:
+    const FocusWindow& window_;  // the Demonstration outlives its episodes
+  };
+
+  const char* name() const override { return "focus"; }
+
+  std::shared_ptr<const Demonstration> prepare(const std::vector<FrameView>& frames) const override {
+    auto target = std::make_shared<Target>();
+    target->window = focus_window(ViewTemplate(frames));
+    return target;
+  }
+
+  std::unique_ptr<FrameTransform::Episode> open(const Demonstration& demonstration) const override {
+    return std::make_unique<Episode>(dynamic_cast<const Target&>(demonstration).window);
+  }
+};
+
+}  // namespace
+
+std::shared_ptr<const FrameTransform> focus() { return std::make_shared<const Focus>(); }
+
+FocusWindow reference_focus(const Reference& reference) noexcept {
+  for (const PreparedTransform& p : reference.transforms()) {
+    if (const auto* target = dynamic_cast<const Focus::Target*>(p.demonstration.get())) return target->window;
+  }
+  return {};
 }
 
 }  // namespace rarm
