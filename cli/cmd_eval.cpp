@@ -42,8 +42,8 @@ std::vector<eval::Perturbation> parse_perturbations(const std::string& text) {
   return out;
 }
 
-// The run's gate (--track-pace, --start-offset, --relative-slack), then one per --compare-gates entry: the
-// run's gate with the entry's KEY=VALUE settings (joined by '+'), named by the entry.
+// The run's gate (--track-pace), then one per --compare-gates entry: the run's gate with the entry's KEY=VALUE
+// settings (joined by '+'), named by the entry.
 std::vector<eval::NamedGate> parse_gates(const GateOptions& base, const std::string& list) {
   std::vector<eval::NamedGate> gates = {{"", base}};
   for (const std::string& entry : split_list(list)) {
@@ -60,16 +60,8 @@ std::vector<eval::NamedGate> parse_gates(const GateOptions& base, const std::str
       if (text.empty() || *parse_end != '\0' || !std::isfinite(value) || value < 0) {
         throw UsageError("--compare-gates: '" + setting + "' is not KEY=VALUE with a finite VALUE >= 0");
       }
-      if (key == "track-pace") {
-        gate.options.track_pace = value;
-      } else if (key == "start-offset") {
-        gate.options.start_offset = value;
-      } else if (key == "relative-slack") {
-        gate.options.relative_slack = value;
-      } else {
-        throw UsageError("--compare-gates: unknown setting '" + key +
-                         "' (expected track-pace, start-offset or relative-slack)");
-      }
+      if (key != "track-pace") throw UsageError("--compare-gates: unknown setting '" + key + "' (expected track-pace)");
+      gate.options.track_pace = value;
       begin = end + 1;
     }
     gates.push_back(std::move(gate));
@@ -145,8 +137,8 @@ int run_eval(const std::vector<std::string>& argv) {
                     "warp, 2x-slower, 2x-faster, pauses");
   parser.add_option("compare-gates", "LIST",
                     "also replay every mode under these gate settings, comma-separated, each KEY=VALUE settings "
-                    "joined by '+' over the run's own (keys track-pace, start-offset, relative-slack), reported as "
-                    "MODE@SETTING: e.g. start-offset=2,relative-slack=1+start-offset=2");
+                    "joined by '+' over the run's own (key: track-pace), reported as MODE@SETTING: e.g. "
+                    "track-pace=1,track-pace=2");
   parser.add_flag("no-audit", "skip the reward-hacking probes");
   parser.add_flag("rotate-references",
                   "each successful episode of a task in turn as the reference, the others its successes; "

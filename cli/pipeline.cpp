@@ -4,8 +4,6 @@
 #include <algorithm>
 #include <cmath>
 #include <memory>
-#include <optional>
-#include <string>
 #include <thread>
 
 #include "progress_bar.h"
@@ -57,12 +55,7 @@ void add_matching_options(ArgParser& parser) {
   parser.add_option("track-pace", "P",
                     "follow the best match along the reference, for rollouts up to P times the reference's pace "
                     "(beyond the paper; default 0: off, each scored step's best match on its own)");
-  parser.add_option("start-offset", "K",
-                    "lower every threshold of an episode by as much as its first clip falls short of the reference's "
-                    "first clips, by at most K score spreads (beyond the paper; default 0: off)");
-  parser.add_option("relative-slack", "Z",
-                    "also accept a match that stands out of its score row as far as the reference's own does, less Z "
-                    "row deviations (beyond the paper; default: off)");
+
   parser.add_flag("match-colour",
                   "colour-match each rollout to the reference: the per-channel gain and offset that give its first "
                   "frame the reference's first frame's colour statistics (beyond the paper; default off)");
@@ -77,17 +70,11 @@ void add_matching_options(ArgParser& parser) {
 }
 
 GateOptions gate_options(const ParsedArgs& args) {
-  auto non_negative = [&](const char* name) {
-    const std::optional<double> value = args.get_double(name);
-    if (value && (!(*value >= 0) || !std::isfinite(*value))) {
-      throw UsageError(std::string("--") + name + " must be a finite number >= 0");
-    }
-    return value;
-  };
   GateOptions gate;
-  gate.track_pace = non_negative("track-pace").value_or(0.0);
-  gate.start_offset = non_negative("start-offset").value_or(0.0);
-  gate.relative_slack = non_negative("relative-slack");
+  gate.track_pace = args.get_double("track-pace").value_or(0.0);
+  if (!(gate.track_pace >= 0) || !std::isfinite(gate.track_pace)) {
+    throw UsageError("--track-pace must be a finite number >= 0");
+  }
   return gate;
 }
 

@@ -20,11 +20,10 @@ namespace rarm::cli {
 void add_reference_options(ArgParser& parser);
 /// --rollout, --mode, --score-every and add_matching_options'.
 void add_rollout_options(ArgParser& parser);
-/// --track-pace, --start-offset, --relative-slack (the gate's options beyond the paper) and --match-colour,
-/// --align-view and --rebase-changes (the frame transforms beyond the paper, which reference_options reads).
+/// --track-pace (the gate's option beyond the paper) and --match-colour, --align-view and --rebase-changes (the
+/// frame transforms beyond the paper, which reference_options reads).
 void add_matching_options(ArgParser& parser);
-/// What --track-pace, --start-offset and --relative-slack ask for (each off by default). Throws UsageError for a
-/// malformed or negative value.
+/// What --track-pace asks for (off by default). Throws UsageError for a malformed or negative value.
 GateOptions gate_options(const ParsedArgs& args);
 
 /// What add_reference_options' options ask for.

@@ -33,7 +33,6 @@ rarm_add_test(core/test_layers LABEL unit)
 rarm_add_test(core/test_golden LABEL golden)
 rarm_add_test(core/test_progress_gate LABEL unit)
 rarm_add_test(experimental/test_match_tracking LABEL unit)
-rarm_add_test(experimental/test_gate_options LABEL unit)
 rarm_add_test(session/test_session LABEL session)
 rarm_add_test(session/test_video LABEL session)
 

@@ -7,7 +7,6 @@
 #pragma once
 
 #include <cstdint>
-#include <optional>
 #include <vector>
 
 #include "rarm/config.h"
@@ -24,12 +23,9 @@ struct GateCalibration {
   float slack = 0.0f;
   /// Standard deviation of the off-diagonal self-scores g(r_j, r_k), j ≠ k; 0 when M = 1.
   float score_spread = 0.0f;
-  /// How far each clip's self-match stands out of its own row (GateOptions::relative_slack):
-  /// z_j = (m_j − mean_k g(r_j, r_k)) / sd_k g(r_j, r_k); 0 where the row is flat.
-  std::vector<float> self_standout;
 };
 
-/// The gate's options beyond the paper; each is off by default, which is the paper's rule.
+/// The gate's options beyond the paper; off by default, which is the paper's rule.
 struct GateOptions {
   /// Match tracking, off (0) by default. model.md §3 takes each scored step's best match j* on its own, so one
   /// noisy row can send j* anywhere along the reference. With a pace P > 0, j* is instead where the best path
@@ -37,22 +33,7 @@ struct GateOptions {
   /// that move at most as far between scored steps as a rollout at P times the reference's pace does,
   /// forwards or backwards (so a rollout played backwards is followed backwards).
   double track_pace = 0.0;
-  /// Episode offset, in units of the reference's score spread; 0 (off) by default. An episode starts where the
-  /// demonstration starts, so its first scored clip should match one of the reference's first clips (those
-  /// with progress ≤ kStartShare) confidently. When its best score among them falls short of that clip's
-  /// threshold — a change of light, an occluder or a moved camera that lowers every score of the episode —
-  /// every threshold is lowered by the shortfall for the rest of the episode, by at most this many spreads.
-  double start_offset = 0.0;
-  /// Relative criterion, in units of a row's standard deviation; unset (off) by default. A match j* is also
-  /// confident when it stands out of its row at least as far as the reference's own self-match does, less
-  /// this slack: (g_{j*} − mean(row)) / sd(row) ≥ z_{j*} − slack (GateCalibration::self_standout). A drop
-  /// of every score of a row, or a narrowing of them all, leaves this unchanged.
-  std::optional<double> relative_slack;
 };
-
-/// The reference's first clips, as GateOptions::start_offset takes them: those of progress π_j = j/(M−1) ≤ this
-/// share, i.e. j ≤ kStartShare·(M−1).
-constexpr double kStartShare = 0.1;
 
 /// Calibrates the gate from the row-major M×M self-score matrix g(r_j, r_k) (row = query clip j),
 /// M = `clip_count`, with slack `slack` in `unit`. Throws rarm::Error(kArgument) when M < 1, the matrix is
@@ -80,8 +61,7 @@ class ProgressGate {
   ProgressGate(std::vector<float> progress_labels, std::vector<float> thresholds, RewardMode mode,
                int window = 0);
   /// The gate of a session that scores every `score_every` frames of a reference whose clips start every
-  /// `window_step` frames, with `options`. Throws rarm::Error(kArgument) for an option out of range, or a
-  /// relative criterion on a calibration without self_standout.
+  /// `window_step` frames, with `options`. Throws rarm::Error(kArgument) for an option out of range.
   ProgressGate(const GateCalibration& calibration, RewardMode mode, const GateOptions& options, int score_every,
                int window_step);
 
@@ -94,39 +74,24 @@ class ProgressGate {
   void score(const float* row, Step& step, bool blank = false);
   /// Fills an unscored step: reward 0, the progress so far.
   void skip(Step& step) const;
-  /// Starts a new episode: progress 0, no offset, and tracking starts over.
+  /// Starts a new episode: progress 0, and tracking starts over.
   void reset() {
     progress_ = 0.0f;
     tracked_ = false;
-    offset_ = 0.0f;
-    offset_set_ = false;
   }
   float progress() const { return progress_; }
-  /// The episode's offset of every threshold (GateOptions::start_offset); 0 until set, and without the option.
-  float offset() const { return offset_; }
   int clip_count() const { return static_cast<int>(labels_.size()); }
 
  private:
   // Extends the best paths by one row; returns the clip where the best of them ends.
   int track(const float* row);
-  // Sets the episode's offset from its first scored row.
-  void set_offset(const float* row);
-  // Whether the match at clip `best` of `row` stands out of it as the relative criterion asks.
-  bool stands_out(const float* row, int best) const;
 
   std::vector<float> labels_;
   std::vector<float> thresholds_;
   RewardMode mode_;
   int window_;
   float progress_ = 0.0f;
-  bool tracked_ = false;
-  // Episode offset: its limit in score units (0: off), the reference's first clips, and this episode's value.
-  float offset_limit_ = 0.0f;
-  int start_clips_ = 0;
-  float offset_ = 0.0f;
-  bool offset_set_ = false;
-  // Relative criterion: per clip z_j − slack; empty when off.
-  std::vector<float> standout_needed_;  // path_score_ holds this episode's scored steps
+  bool tracked_ = false;  // path_score_ holds this episode's scored steps
   // path_score_[j]: score of the best path ending at clip j, less the best path's (so ≤ 0, and bounded).
   std::vector<double> path_score_, reachable_;
 };

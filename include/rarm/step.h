@@ -29,10 +29,8 @@ struct Step {
   float progress = 0.0f;    ///< p_t after this frame
   int matched_clip = -1;    ///< j* (scored steps only): the row's best match, or the tracked one
   float match_score = std::numeric_limits<float>::quiet_NaN();  ///< g(c_t, r_{j*})
-  /// The threshold the match had to reach: δ_{j*}, less the episode's offset where the gate has one
-  /// (GateOptions::start_offset).
-  float threshold = std::numeric_limits<float>::quiet_NaN();
-  bool confident = false;   ///< the gate accepted the match (always in kUngated), and the clip is not blank
+  float threshold = std::numeric_limits<float>::quiet_NaN();    ///< δ_{j*}
+  bool confident = false;   ///< match_score ≥ threshold (always true in kUngated), and the clip is not blank
   /// Scored steps only: a frame of the clip is blank (is_blank_frame). Such a step is never confident and
   /// earns nothing, in every mode: no progress, reward 0 (also in kSimilarity, where 0 is what an unscored
   /// step earns). Frames given to `push_encoded` are never taken as blank.

@@ -1,7 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
 // rarm.calibrate_gate, rarm.GateCalibration, rarm.ProgressGate and rarm.tracking_window: the reward rule on
 // score rows from any comparator, as RewardSession applies it to the model's.
-#include <optional>
 #include <string>
 #include <vector>
 
@@ -52,12 +51,9 @@ ProgressGate make_gate(const FloatArray& labels, const FloatArray& thresholds, c
 }
 
 ProgressGate gate_from_calibration(const GateCalibration& calibration, const std::string& mode, double track_pace,
-                                   double start_offset, std::optional<double> relative_slack, int score_every,
-                                   int window_step) {
+                                   int score_every, int window_step) {
   GateOptions options;
   options.track_pace = track_pace;
-  options.start_offset = start_offset;
-  options.relative_slack = relative_slack;
   return ProgressGate(calibration, parse_reward_mode(mode), options, score_every, window_step);
 }
 
@@ -94,9 +90,7 @@ void bind_gate(py::module_& module) {
       .def_readonly("slack", &GateCalibration::slack, "Δ in score units (in step units, the mean over the clips).")
       .def_readonly("score_spread", &GateCalibration::score_spread,
                     "Standard deviation of the off-diagonal self-scores (0 if M = 1).")
-      .def_property_readonly("self_standout", &per_clip<&GateCalibration::self_standout>,
-                             "z_j = (m_j − mean of row j) / its deviation, float32 (M,): the relative criterion's "
-                             "calibration.");
+;
   module.def("calibrate_gate", &calibrate, py::arg("self_scores"), py::arg("slack"), py::kw_only(),
              py::arg("slack_unit") = "score",
              "Calibrates the gate from the (M, M) self-scores g(r_j, r_k) of any comparator (row = query clip j) "
@@ -115,18 +109,16 @@ void bind_gate(py::module_& module) {
            "One progress label and one threshold per reference clip (e.g. from calibrate_gate); mode as "
            "RewardSession's; window from tracking_window (0: the paper's rule).")
       .def_static("from_calibration", &gate_from_calibration, py::arg("calibration"), py::kw_only(),
-                  py::arg("mode") = "binary", py::arg("track_pace") = 0.0, py::arg("start_offset") = 0.0,
-                  py::arg("relative_slack") = py::none(), py::arg("score_every") = 1, py::arg("window_step") = 1,
+                  py::arg("mode") = "binary", py::arg("track_pace") = 0.0, py::arg("score_every") = 1,
+                  py::arg("window_step") = 1,
                   "The gate of a RewardSession with these options on a reference calibrated as `calibration` "
                   "whose clips start every window_step frames, scoring every score_every frames.")
       .def("score", &score, py::arg("row"),
            "The Step of a scored frame whose scores against the reference clips are `row` (M,); its "
            "frame_index is 0 and its scores empty (the gate counts no frames and keeps no rows).")
       .def("skip", &skip, "The Step of a frame that is not scored: reward 0, the progress so far.")
-      .def("reset", &ProgressGate::reset, "Starts a new episode: progress 0, no offset, tracking starts over.")
+      .def("reset", &ProgressGate::reset, "Starts a new episode: progress 0, tracking starts over.")
       .def_property_readonly("progress", &ProgressGate::progress)
-      .def_property_readonly("offset", &ProgressGate::offset,
-                             "The episode's offset of every threshold (start_offset); 0 until set.")
       .def_property_readonly("clip_count", &ProgressGate::clip_count);
 }
 

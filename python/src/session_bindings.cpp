@@ -138,29 +138,22 @@ void bind_session(py::module_& module) {
       "One episode stream scored against a Reference. Not thread-safe: use one session per environment "
       "(and per thread); many sessions may share a Model and a Reference.")
       .def(py::init([](std::shared_ptr<Reference> reference, int score_every, const std::string& mode,
-                       double track_pace, double start_offset, std::optional<double> relative_slack,
-                       bool keep_scores, int threads) {
+                       double track_pace, bool keep_scores, int threads) {
              SessionOptions options;
              options.score_every = score_every;
              options.mode = parse_reward_mode(mode);
              options.gate.track_pace = track_pace;
-             options.gate.start_offset = start_offset;
-             options.gate.relative_slack = relative_slack;
              options.keep_scores = keep_scores;
              options.n_threads = threads;
              return std::make_unique<PySession>(std::move(reference), options);
            }),
            py::arg("reference"), py::kw_only(), py::arg("score_every") = 1, py::arg("mode") = "binary",
-           py::arg("track_pace") = 0.0, py::arg("start_offset") = 0.0, py::arg("relative_slack") = py::none(),
+           py::arg("track_pace") = 0.0,
            py::arg("keep_scores") = false, py::arg("threads") = 1,
            "score_every: score every k-th frame once a full clip exists. mode: \"binary\" (the paper), "
            "\"delta\" (rewards sum to the final progress), \"ungated\" or \"similarity\" (ablations). "
            "track_pace: follow the best match along the reference for rollouts up to this many times the "
-           "reference's pace (beyond the paper; 0, the default, is off). start_offset: lower every threshold of "
-           "an episode by as much as its first clip falls short of the reference's first clips, by at most this "
-           "many score spreads (beyond the paper; 0, the default, is off). relative_slack: also accept a match "
-           "that stands out of its score row as far as the reference's own does, less this many row deviations "
-           "(beyond the paper; None, the default, is off). keep_scores: fill Step.scores. threads: the session's "
+           "reference's pace (beyond the paper; 0, the default, is off). keep_scores: fill Step.scores. threads: the session's "
            "own compute threads. The session applies the reference's frame transforms (Reference.transforms).")
       .def(
           "push",
@@ -242,8 +235,6 @@ void bind_session(py::module_& module) {
       .def_property_readonly("mode", [](const PySession& s) { return reward_mode_name(options_of(s).mode); })
       .def_property_readonly("score_every", [](const PySession& s) { return options_of(s).score_every; })
       .def_property_readonly("track_pace", [](const PySession& s) { return options_of(s).gate.track_pace; })
-      .def_property_readonly("start_offset", [](const PySession& s) { return options_of(s).gate.start_offset; })
-      .def_property_readonly("relative_slack", [](const PySession& s) { return options_of(s).gate.relative_slack; })
       .def_property_readonly("keep_scores", [](const PySession& s) { return options_of(s).keep_scores; })
       .def_property_readonly("threads", [](const PySession& s) { return options_of(s).n_threads; })
       .def("__repr__", [](const PySession& s) {  // options only: the state may be changing in another thread

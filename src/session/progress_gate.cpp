@@ -37,17 +37,6 @@ double slack_unit_size(const float* row, int j, int m, float self_max, float sco
   return 0.0;
 }
 
-// How far `score` stands out of the m scores of `row`: (score − mean) / sd; 0 where the row is flat.
-float standout(const float* row, int m, float score) {
-  double sum = 0, sum_sq = 0;
-  for (int k = 0; k < m; ++k) {
-    sum += row[k];
-    sum_sq += static_cast<double>(row[k]) * row[k];
-  }
-  const double mean = sum / m, deviation = std::sqrt(std::max(0.0, sum_sq / m - mean * mean));
-  return deviation > 0 ? static_cast<float>((score - mean) / deviation) : 0.0f;
-}
-
 }  // namespace
 
 const char* reward_mode_name(RewardMode mode) noexcept {
@@ -96,9 +85,6 @@ GateCalibration calibrate_gate(const std::vector<float>& self_scores, int clip_c
     slack_sum += clip_slack;
   }
   c.slack = static_cast<float>(slack_sum / M);
-  for (int j = 0; j < M; ++j) {
-    c.self_standout.push_back(standout(self_scores.data() + static_cast<ptrdiff_t>(j) * M, M, c.self_max[j]));
-  }
   return c;
 }
 
@@ -127,22 +113,7 @@ ProgressGate::ProgressGate(std::vector<float> progress_labels, std::vector<float
 ProgressGate::ProgressGate(const GateCalibration& calibration, RewardMode mode, const GateOptions& options,
                            int score_every, int window_step)
     : ProgressGate(calibration.progress_labels, calibration.thresholds, mode,
-                   tracking_window(options.track_pace, score_every, window_step)) {
-  RARM_CHECK(std::isfinite(options.start_offset) && options.start_offset >= 0, ErrorCode::kArgument,
-             "start_offset must be finite and >= 0, got ", options.start_offset);
-  offset_limit_ = static_cast<float>(options.start_offset * calibration.score_spread);
-  // Clips j ≤ kStartShare·(M−1), counted on the index: π_j = j/(M−1) in float may land just above the share.
-  start_clips_ = static_cast<int>(std::floor(kStartShare * (clip_count() - 1) + 1e-9)) + 1;
-  if (options.relative_slack) {
-    const double slack = *options.relative_slack;
-    RARM_CHECK(std::isfinite(slack) && slack >= 0, ErrorCode::kArgument, "relative_slack must be finite and >= 0, got ",
-               slack);
-    RARM_CHECK(calibration.self_standout.size() == labels_.size(), ErrorCode::kArgument,
-               "the relative criterion needs one self_standout per reference clip, got ",
-               calibration.self_standout.size(), " for ", labels_.size(), " clips");
-    for (float z : calibration.self_standout) standout_needed_.push_back(static_cast<float>(z - slack));
-  }
-}
+                   tracking_window(options.track_pace, score_every, window_step)) {}
 
 void ProgressGate::skip(Step& step) const {
   step.scored = false;
@@ -172,27 +143,6 @@ int ProgressGate::track(const float* row) {
   return best;
 }
 
-void ProgressGate::set_offset(const float* row) {
-  offset_set_ = true;
-  if (offset_limit_ <= 0) return;
-  int start = 0;
-  for (int j = 1; j < start_clips_; ++j) {
-    if (row[j] > row[start]) start = j;
-  }
-  // A non-finite first score leaves the thresholds as they are: -Inf cannot measure a shortfall.
-  const float shortfall = thresholds_[start] - row[start];
-  if (std::isfinite(shortfall)) offset_ = std::clamp(shortfall, 0.0f, offset_limit_);
-}
-
-bool ProgressGate::stands_out(const float* row, int best) const {
-  const int m = clip_count();
-  if (!std::isfinite(row[best])) return false;
-  for (int k = 0; k < m; ++k) {
-    if (!std::isfinite(row[k])) return false;  // an infinite score leaves no spread to stand out of
-  }
-  return m > 1 && standout(row, m, row[best]) >= standout_needed_[best];
-}
-
 void ProgressGate::score(const float* row, Step& step, bool blank) {
   int best = 0;
   for (int j = 0; j < clip_count(); ++j) {
@@ -203,16 +153,12 @@ void ProgressGate::score(const float* row, Step& step, bool blank) {
     if (row[j] > row[best]) best = j;  // strict: ties keep the lowest j
   }
   if (window_ > 0) best = track(row);
-  if (!offset_set_ && !blank) set_offset(row);
   step.scored = true;
   step.matched_clip = best;
   step.match_score = row[best];
-  step.threshold = thresholds_[best] - offset_;
+  step.threshold = thresholds_[best];
   step.blank = blank;
-  // The offset is added to the score rather than taken off δ, so that the first clip, whose shortfall it is,
-  // passes exactly.
-  const bool accepted = row[best] + offset_ >= thresholds_[best] || (!standout_needed_.empty() && stands_out(row, best));
-  step.confident = !blank && (mode_ == RewardMode::kUngated || accepted);
+  step.confident = !blank && (mode_ == RewardMode::kUngated || row[best] >= thresholds_[best]);
   const float previous = progress_;
   if (step.confident && labels_[best] > previous) progress_ = labels_[best];
   step.progress = progress_;

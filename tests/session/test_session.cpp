@@ -14,6 +14,7 @@
 #include "rarm/progress_gate.h"
 #include "rarm/reference.h"
 #include "rarm/score_source.h"
+#include "rarm/experimental/rebase.h"
 #include "rarm/session.h"
 #include "rarm/video.h"
 #include "rarm/experimental/colour_match.h"
@@ -643,19 +644,28 @@ TEST_F(SampleRollouts, BlankRolloutsEarnNothingInAnyMode) {
 }
 
 // The demonstration's first frame held still is not blank: the gate (binary and delta modes) refuses to pay
-// it. Ungated and similarity modes have no gate and do pay it (0.73 progress, 19 similarity with this model).
+// it, with match tracking and with change rebasing (which turns the held frame into the reference's first frame
+// held). Ungated and similarity modes have no gate and do pay it (0.73 progress, 19
+// similarity with this model).
 TEST_F(SampleRollouts, FrozenFirstFrameEarnsNothingThroughTheGate) {
   const FrameView first = reference_frames_.front().view();
   ASSERT_FALSE(is_blank_frame(first));
   const std::vector<FrameView> rollout(24, first);
+  ReferenceOptions rebasing;
+  rebasing.transforms = {change_rebasing()};
+  const auto rebased = Reference::from_frames(model_, views_of(reference_frames_), rebasing);
+  GateOptions paced;
+  paced.track_pace = 2.0;
   for (const RewardMode mode : {RewardMode::kBinary, RewardMode::kDelta}) {
-    for (const double pace : {0.0, 2.0}) {
-      SCOPED_TRACE(std::string(reward_mode_name(mode)) + " track_pace " + std::to_string(pace));
-      SessionOptions options;
-      options.mode = mode;
-      options.gate.track_pace = pace;
-      RewardSession session(reference_, options);
-      expect_nothing_earned(session.push_all(rollout), session.progress(), /*blank=*/false);
+    for (const auto& [name, gate] : {std::pair{"paper", GateOptions{}}, std::pair{"track_pace 2", paced}}) {
+      for (const auto& reference : {reference_, rebased}) {
+        SCOPED_TRACE(std::string(reward_mode_name(mode)) + ", " + name + (reference == rebased ? ", rebased" : ""));
+        SessionOptions options;
+        options.mode = mode;
+        options.gate = gate;
+        RewardSession session(reference, options);
+        expect_nothing_earned(session.push_all(rollout), session.progress(), /*blank=*/false);
+      }
     }
   }
 }

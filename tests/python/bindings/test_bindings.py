@@ -392,19 +392,13 @@ def test_track_pace_reaches_the_session(reference, rollout):
         rarm.RewardSession(reference, track_pace=-1.0)
 
 
-def test_gate_options_reach_the_session(reference, rollout):
-    # The options themselves are tested on hand-made rows in C++ (test_gate_options); here: they arrive.
-    session = rarm.RewardSession(reference, start_offset=2.0, relative_slack=1.5)
-    assert (session.start_offset, session.relative_slack) == (2.0, 1.5)
-    assert (rarm.RewardSession(reference).start_offset, rarm.RewardSession(reference).relative_slack) == (0.0, None)
-    with pytest.raises(rarm.Error, match="start_offset"):
-        rarm.RewardSession(reference, start_offset=-1.0)
-    with pytest.raises(rarm.Error, match="relative_slack"):
-        rarm.RewardSession(reference, relative_slack=float("nan"))
-    gate = rarm.ProgressGate.from_calibration(reference.calibration, start_offset=1e6)
-    row = np.asarray(reference.self_scores[0]) - 10.0  # every score far below its threshold
-    assert gate.score(row).confident and gate.offset == pytest.approx(reference.thresholds[0] - row[0], rel=1e-5)
-    assert len(reference.calibration.self_standout) == reference.clip_count
+def test_a_gate_from_the_references_calibration_replays_its_sessions(reference, rollout):
+    steps = rarm.RewardSession(reference, keep_scores=True, score_every=2, track_pace=2.0).push_all(rollout)
+    gate = rarm.ProgressGate.from_calibration(reference.calibration, track_pace=2.0, score_every=2)
+    replayed = [gate.score(np.asarray(s.scores)) if s.scored else gate.skip() for s in steps]
+    assert [(r.reward, r.progress, r.matched_clip) for r in replayed] == \
+        [(s.reward, s.progress, s.matched_clip) for s in steps]
+    assert np.array_equal(reference.calibration.thresholds, reference.thresholds)
 
 
 def test_frame_transforms_are_the_references(model, reference, demo):

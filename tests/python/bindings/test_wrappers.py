@@ -130,11 +130,11 @@ def test_reset_starts_a_new_session_episode(reference):
 
 
 def test_session_options_reach_every_wrapper_session(reference):
-    options = dict(track_pace=2.0, start_offset=3.0, relative_slack=1.0)
+    options = dict(track_pace=2.0, score_every=3)
     wrapper = rarm.RewardWrapper(FakeEnv(5), reference, **options)
     vector = rarm.VectorRewardWrapper(FakeVectorEnv(LENGTHS), reference, **options)
     for session in [wrapper.session, *vector.sessions]:
-        assert (session.track_pace, session.start_offset, session.relative_slack) == (2.0, 3.0, 1.0)
+        assert (session.track_pace, session.score_every) == (2.0, 3)
     keep = rarm.RewardWrapper(FakeEnv(5), reference, keep_scores=True)  # any session option passes through
     assert keep.session.keep_scores
     with pytest.raises(TypeError):
