@@ -24,7 +24,7 @@ add_library(drqv2_core STATIC
 rarm_set_warnings(drqv2_core)
 target_include_directories(drqv2_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} PRIVATE ${CHOLMOD_INCLUDE_DIR})
 target_link_libraries(drqv2_core PUBLIC rarm::rarm rarm_sim ${OpenCV_LIBS}
-                      PRIVATE ${CHOLMOD_LIBRARY} ${SUITESPARSE_CONFIG_LIBRARY})
+                      PRIVATE rarm_eval ${CHOLMOD_LIBRARY} ${SUITESPARSE_CONFIG_LIBRARY})
 
 # The agent and the loop that drives it.
 add_library(drqv2_agent STATIC agent.cpp networks.cpp trainer.cpp)

@@ -1,6 +1,10 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "reward_sources.h"
 
+#include <type_traits>
+
+#include "pixel_comparator.h"
+
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
@@ -46,32 +50,43 @@ class SimulatorReward final : public RewardSource {
   Kind kind_;
 };
 
-// One RewardSession per env, fed one frame per agent step and scored in one batched call.
-class RarmReward final : public RewardSource {
+// One RewardSession per env, fed one frame per agent step: sessions on the model's reference are scored in one
+// batched call, sessions on another comparator (a ScoreSource, which has no batched encoder) one by one.
+class SessionReward final : public RewardSource {
  public:
-  RarmReward(const RewardContext& context, RewardMode mode) : pool_(context.pool) {
+  template <typename ScoredBy>  // a Reference or a ScoreSource
+  SessionReward(const RewardContext& context, RewardMode mode, const std::shared_ptr<const ScoredBy>& scored_by)
+      : pool_(context.pool), batched_(std::is_same_v<ScoredBy, Reference>) {
     SessionOptions options;
     options.mode = mode;
     options.gate.track_pace = context.track_pace;
     options.pool = context.pool;
-    for (int i = 0; i < context.envs; ++i) sessions_.emplace_back(context.reference, options);
+    for (int i = 0; i < context.envs; ++i) sessions_.emplace_back(scored_by, options);
     for (RewardSession& session : sessions_) pointers_.push_back(&session);
   }
   bool needs_frames() const override { return true; }
   void begin_episodes(const std::vector<const sim::RgbFrame*>& frames) override {
     for (RewardSession& session : sessions_) session.reset();
-    RewardSession::push_batch(pointers_, views_of(frames), *pool_);  // a reset frame completes no clip
+    push(frames);  // a reset frame completes no clip
   }
   std::vector<float> step(const std::vector<const sim::RgbFrame*>& frames,
                           const std::vector<AgentStepResult>&) override {
     std::vector<float> rewards;
-    for (const Step& step : RewardSession::push_batch(pointers_, views_of(frames), *pool_))
-      rewards.push_back(step.reward);
+    for (const Step& step : push(frames)) rewards.push_back(step.reward);
     return rewards;
   }
 
  private:
+  std::vector<Step> push(const std::vector<const sim::RgbFrame*>& frames) {
+    const std::vector<FrameView> views = views_of(frames);
+    if (batched_) return RewardSession::push_batch(pointers_, views, *pool_);
+    std::vector<Step> steps;
+    for (size_t i = 0; i < sessions_.size(); ++i) steps.push_back(sessions_[i].push(views[i]));
+    return steps;
+  }
+
   ThreadPool* pool_;
+  bool batched_;
   std::vector<RewardSession> sessions_;
   std::vector<RewardSession*> pointers_;
 };
@@ -144,7 +159,7 @@ class TemporalOtReward final : public RewardSource {
 }  // namespace
 
 std::string reward_names() {
-  return "rarm, rarm-delta, rarm-ungated, rarm-similarity, sparse, shaped, oracle, temporalot";
+  return "rarm, rarm-delta, rarm-ungated, rarm-similarity, pixels, sparse, shaped, oracle, temporalot";
 }
 
 std::vector<float> mean_frame_features(const Model& model, const std::vector<FrameView>& frames, ThreadPool& pool) {
@@ -169,7 +184,22 @@ std::unique_ptr<RewardSource> make_reward_source(const RewardContext& context) {
   if (name == "rarm" || name == "rarm-delta" || name == "rarm-ungated" || name == "rarm-similarity") {
     if (!context.reference || !context.pool) throw std::invalid_argument("the " + name + " reward needs a reference");
     const std::string mode = name == "rarm" ? "binary" : name.substr(5);
-    return std::make_unique<RarmReward>(context, parse_reward_mode(mode));
+    return std::make_unique<SessionReward>(context, parse_reward_mode(mode), context.reference);
+  }
+  if (name == "pixels") {
+    if (!context.reference || context.demo_frames.empty()) {
+      throw std::invalid_argument("the pixels reward needs the demonstration's frames");
+    }
+    std::vector<Image> demonstration;
+    for (const FrameView& frame : context.demo_frames) {
+      const size_t bytes = size_t(frame.width) * frame.height * 3;
+      demonstration.push_back(Image{frame.width, frame.height, {frame.data, frame.data + bytes}});
+    }
+    ReferenceOptions options;
+    options.slack = context.pixel_slack;
+    options.slack_unit = SlackUnit::kSpread;
+    const auto source = eval::pixel_score_source(demonstration, context.reference->model().config(), options);
+    return std::make_unique<SessionReward>(context, RewardMode::kBinary, source);
   }
   if (name == "temporalot") return std::make_unique<TemporalOtReward>(context);
   throw std::invalid_argument("unknown reward '" + name + "'; one of " + reward_names());

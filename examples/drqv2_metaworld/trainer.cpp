@@ -53,7 +53,8 @@ struct Trainer::Impl {
     config.agent.frame_stack = config.env.frame_stack;
     config.agent.seed = config.seed;
 
-    const bool model_reward = config.reward.rfind("rarm", 0) == 0 || config.reward == "temporalot";
+    const bool model_reward =
+        config.reward.rfind("rarm", 0) == 0 || config.reward == "temporalot" || config.reward == "pixels";
     config.env.render_frames = model_reward;
     if (model_reward) make_reference();
     for (int i = 0; i < config.envs; ++i) envs.push_back(std::make_unique<MetaWorldEnv>(config.assets, config.env));

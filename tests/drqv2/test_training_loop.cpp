@@ -6,10 +6,13 @@
 
 #include <cmath>
 #include <filesystem>
+#include <functional>
 
 #include <rarm/rarm.h>
 
 #include "demonstration.h"
+#include "pixel_comparator.h"
+#include "reward_sources.h"
 #include "sim_test_support.h"
 #include "trainer.h"
 
@@ -41,37 +44,37 @@ TrainConfig small_config(const std::filesystem::path& assets, const std::string&
   return config;
 }
 
-// Two envs in lock-step, scored with one push_batch call per agent step: each env's replayed episode holds
-// exactly what a session of its own gives the same frames.
-TEST(TrainingLoop, ReplayHoldsTheSessionsRewards) {
-  RARM_SIM_ASSETS_OR_SKIP(assets);
-  TrainConfig config = small_config(assets, "rarm", "rarm_rewards");
+// Two envs in lock-step, each reward source's sessions fed one frame per agent step (the model's in one push_batch
+// call): each env's replayed episode holds exactly what a session of its own gives the same frames. Returns
+// the reward paid over both episodes.
+double expect_replay_holds_session_rewards(const std::filesystem::path& assets, const std::string& reward,
+                                           const std::function<RewardSession(const std::vector<Image>&)>& session_on) {
+  TrainConfig config = small_config(assets, reward, reward + "_rewards");
   config.envs = 2;
   config.env_steps = 200;        // one episode of 50 agent steps in each env
   config.seed_frames = 1000000;  // no updates: the actions are the seeded uniform ones
   Trainer trainer(config);
   trainer.run();
-  ASSERT_EQ(trainer.episode_rewards().size(), 2u);
+  EXPECT_EQ(trainer.episode_rewards().size(), 2u);
 
-  auto model = Model::load(Model::default_path());
-  const auto demo = render_demonstration(assets, config.env.task, config.env.episode_env_steps,
-                                         config.env.action_repeat, config.env.render, kDemonstrationSeed);
-  std::vector<FrameView> demo_views;
-  for (const auto& frame : demo) demo_views.push_back({frame.rgb.data(), frame.width, frame.height, 0, PixelFormat::kRGB});
-  const auto reference = Reference::from_frames(model, demo_views);
-  SessionOptions options;
-  options.gate.track_pace = config.track_pace;
+  std::vector<Image> demo;
+  for (const auto& frame : render_demonstration(assets, config.env.task, config.env.episode_env_steps,
+                                                config.env.action_repeat, config.env.render, kDemonstrationSeed)) {
+    demo.push_back(Image{frame.width, frame.height, frame.rgb});
+  }
   EnvConfig env_config = config.env;
   env_config.render_frames = true;
-
   double paid = 0.0;
   for (size_t env_index = 0; env_index < 2; ++env_index) {
     // Replay the episode's stored actions in a fresh env on the loop's seed for it, scoring its frames alone.
-    RewardSession session(reference, options);
+    RewardSession session = session_on(demo);
     MetaWorldEnv env(assets, env_config);
     env.reset(100000000ULL + config.seed * 1000000ULL + env_index);
-    auto push = [&session](const sim::RgbFrame& f) {
-      return session.push({f.rgb.data(), f.width, f.height, 0, PixelFormat::kRGB}).reward;
+    int scored = 0;
+    auto push = [&](const sim::RgbFrame& f) {
+      const Step step = session.push({f.rgb.data(), f.width, f.height, 0, PixelFormat::kRGB});
+      scored += step.scored;
+      return step.reward;
     };
     push(env.frame());
     const std::vector<float> actions = trainer.replay_actions(env_index);
@@ -80,12 +83,39 @@ TEST(TrainingLoop, ReplayHoldsTheSessionsRewards) {
       env.step({actions[t * 4], actions[t * 4 + 1], actions[t * 4 + 2], actions[t * 4 + 3]});
       expected.push_back(push(env.frame()));
     }
-    ASSERT_EQ(expected.size(), 50u);
+    EXPECT_EQ(expected.size(), 50u);
+    EXPECT_GT(scored, 0);
     EXPECT_EQ(trainer.replay_rewards(env_index), expected) << "env " << env_index;
     EXPECT_EQ(trainer.episode_rewards()[env_index], expected) << "env " << env_index;
     for (float r : expected) paid += r;
   }
-  EXPECT_GT(paid, 0.0);  // the comparison is not between two empty reward streams
+  return paid;
+}
+
+SessionOptions tracked() {
+  SessionOptions options;
+  options.gate.track_pace = TrainConfig{}.track_pace;
+  return options;
+}
+
+TEST(TrainingLoop, ReplayHoldsTheSessionsRewards) {
+  RARM_SIM_ASSETS_OR_SKIP(assets);
+  const double paid = expect_replay_holds_session_rewards(assets, "rarm", [](const std::vector<Image>& demo) {
+    return RewardSession(Reference::from_frames(Model::load(Model::default_path()), views_of(demo)), tracked());
+  });
+  EXPECT_GT(paid, 0.0);  // not two empty reward streams
+}
+
+// The pixel baseline drives the same sessions through a ScoreSource, at the slack the example gives it.
+TEST(TrainingLoop, ReplayHoldsThePixelBaselinesRewards) {
+  RARM_SIM_ASSETS_OR_SKIP(assets);
+  expect_replay_holds_session_rewards(assets, "pixels", [](const std::vector<Image>& demo) {
+    ReferenceOptions options;
+    options.slack = RewardContext{}.pixel_slack;
+    options.slack_unit = SlackUnit::kSpread;
+    const auto model = Model::load(Model::default_path());
+    return RewardSession(eval::pixel_score_source(demo, model->config(), options), tracked());
+  });
 }
 
 // A run stopped at its checkpoint and started again with a larger budget continues where it was.
