@@ -10,18 +10,12 @@
 namespace rarm::eval {
 namespace {
 
-// The pooled tokens of every frame cropped to `focus`.
+// The pooled tokens of every frame cropped to `focus` (Model::encode_frames batches them).
 std::vector<std::vector<float>> encode(const Model& model, const FocusWindow& focus,
                                        const std::vector<FrameView>& frames, ThreadPool& pool) {
-  std::vector<std::vector<float>> encoded;
-  constexpr size_t kBatch = 8;
-  std::vector<FrameView> batch;
-  for (size_t begin = 0; begin < frames.size(); begin += kBatch) {
-    batch.clear();
-    for (size_t f = begin; f < std::min(frames.size(), begin + kBatch); ++f) batch.push_back(focus.crop(frames[f]));
-    for (auto& frame : model.encode_frames(batch, pool)) encoded.push_back(std::move(frame));
-  }
-  return encoded;
+  std::vector<FrameView> cropped;
+  for (const FrameView& frame : frames) cropped.push_back(focus.crop(frame));
+  return model.encode_frames(cropped, pool);
 }
 
 // A reference of frames cropped to the window they share (the whole frame without focus). Its frames are

@@ -78,7 +78,7 @@ class Model {
   std::vector<float> preprocess(const FrameView& frame) const;
   /// Frame → pooled frame tokens, G²·D floats (token-major).
   std::vector<float> encode_frame(const FrameView& frame, ThreadPool& pool) const;
-  /// Several frames encoded as one batch: for each, what `encode_frame` gives. With
+  /// Several frames, encoded a few at a time (large GEMMs, bounded memory): for each, what `encode_frame` gives. With
   /// `RewardSession::push_encoded`, a stream scored against several references is encoded once.
   std::vector<std::vector<float>> encode_frames(const std::vector<FrameView>& frames, ThreadPool& pool) const;
   /// T pooled frames (each G²·D floats, time order) → clip representation, T·G²·C floats.
