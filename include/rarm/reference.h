@@ -39,8 +39,8 @@ struct ReferenceOptions {
   std::optional<SlackUnit> slack_unit;
   /// Changes of frames before the model sees them (frame_transform.h), prepared from this demonstration and
   /// applied, in this order, by every session on the reference; none by default. The options beyond the paper
-  /// that are frame transforms live in rarm/experimental/: `view_alignment()`, `colour_matching()` and
-  /// `focus()`. A reference pays only for the transforms it is given.
+  /// that are frame transforms live in rarm/experimental/: `view_alignment()`, `colour_matching()`,
+  /// `change_rebasing()` and `focus()`. A reference pays only for the transforms it is given.
   std::vector<std::shared_ptr<const FrameTransform>> transforms;
   /// Threads for encoding and calibration (ignored when `pool` is set).
   int n_threads = 1;

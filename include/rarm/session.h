@@ -18,8 +18,7 @@ struct SessionOptions {
   /// Score every k-th frame once a full clip exists (the paper scores real-robot rollouts every 4 steps).
   int score_every = 1;
   RewardMode mode = RewardMode::kBinary;
-  /// The gate's options beyond the paper (match tracking, episode offset, relative criterion); all off by
-  /// default.
+  /// The gate's options beyond the paper (match tracking); off by default.
   GateOptions gate;
   /// Fill `Step::scores` with the whole score row g(c_t, r_·) at every scored step.
   bool keep_scores = false;
