@@ -20,9 +20,8 @@ ArgParser make_parser() {
                    "--task TASK --reward REWARD --out DIR [options]");
   parser.add_option("task", "TASK", "drawer-open, button-press-wall, coffee-pull or soccer",
                     {"drawer-open", "button-press-wall", "coffee-pull", "soccer"});
-  parser.add_option("reward", "REWARD", "the training reward: " + rarm::drqv2::reward_names(),
-                    {"rarm", "rarm-delta", "rarm-ungated", "rarm-similarity", "sparse", "shaped", "oracle",
-                     "temporalot"});
+  parser.add_option("reward", "REWARD", "the training reward: " + rarm::drqv2::reward_list(),
+                    rarm::drqv2::reward_names());
   parser.add_option("out", "DIR", "where config.json, train.csv, eval.csv and checkpoint/ go; a run resumes there");
   parser.add_option("obs", "KIND", "the agent's observation: state (default) or pixels", {"state", "pixels"});
   parser.add_option("assets", "DIR", "Meta-World's assets folder (default $RARM_METAWORLD_ASSETS)");

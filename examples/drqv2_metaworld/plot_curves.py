@@ -21,7 +21,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-REWARD_ORDER = ["rarm", "rarm-delta", "rarm-ungated", "rarm-similarity", "temporalot", "sparse", "oracle", "shaped"]
+REWARD_ORDER = ["rarm", "rarm-delta", "rarm-ungated", "rarm-similarity", "pixels", "temporalot", "sparse", "oracle",
+                "shaped"]
 
 
 def read_eval(path):

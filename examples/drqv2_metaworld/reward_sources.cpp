@@ -158,8 +158,16 @@ class TemporalOtReward final : public RewardSource {
 
 }  // namespace
 
-std::string reward_names() {
-  return "rarm, rarm-delta, rarm-ungated, rarm-similarity, pixels, sparse, shaped, oracle, temporalot";
+const std::vector<std::string>& reward_names() {
+  static const std::vector<std::string> names = {"rarm",   "rarm-delta", "rarm-ungated", "rarm-similarity", "pixels",
+                                                 "sparse", "shaped",     "oracle",       "temporalot"};
+  return names;
+}
+
+std::string reward_list() {
+  std::string list;
+  for (const std::string& name : reward_names()) list += (list.empty() ? "" : ", ") + name;
+  return list;
 }
 
 std::vector<float> mean_frame_features(const Model& model, const std::vector<FrameView>& frames, ThreadPool& pool) {
@@ -202,7 +210,7 @@ std::unique_ptr<RewardSource> make_reward_source(const RewardContext& context) {
     return std::make_unique<SessionReward>(context, RewardMode::kBinary, source);
   }
   if (name == "temporalot") return std::make_unique<TemporalOtReward>(context);
-  throw std::invalid_argument("unknown reward '" + name + "'; one of " + reward_names());
+  throw std::invalid_argument("unknown reward '" + name + "'; one of " + reward_list());
 }
 
 }  // namespace rarm::drqv2

@@ -36,8 +36,9 @@ class RewardSource {
   virtual void load_state(const std::string& state) { (void)state; }
 };
 
-/// The reward names `--reward` accepts, for messages.
-std::string reward_names();
+/// The reward names `--reward` accepts, and the same as one comma-separated list for messages.
+const std::vector<std::string>& reward_names();
+std::string reward_list();
 
 struct RewardContext {
   std::string name;  ///< rarm, rarm-delta, rarm-ungated, rarm-similarity, pixels, sparse, shaped, oracle, temporalot
