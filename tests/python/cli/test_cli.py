@@ -491,6 +491,26 @@ def test_eval_from_a_manifest_reports_every_mode_and_condition(tmp_path):
             assert cv2.imread(str(tmp_path / "plots" / f"slide_{comparator}_{mode}.png")) is not None
 
 
+def test_eval_compare_gates_replays_the_rows_as_a_run_with_that_gate(tmp_path):
+    for name, frames, seed in [("ref.mp4", 14, 1), ("ok.mp4", 16, 2), ("bad.mp4", 14, 4)]:
+        write_video(tmp_path / name, frames, seed)
+    common = ["eval", "--reference", tmp_path / "ref.mp4", "--successes", tmp_path / "ok.mp4", "--failures",
+              tmp_path / "bad.mp4", "--model", MODEL, "--quiet", "--baselines", "none", "--no-audit", "--modes",
+              "binary,delta"]
+    run(*common, "--compare-gates", "track-pace=0.5", "--json", tmp_path / "both.json")
+    run(*common, "--track-pace", "0.5", "--json", tmp_path / "paced.json")
+    run(*common, "--json", tmp_path / "paper.json")
+    both, paced, paper = (json.loads((tmp_path / f"{n}.json").read_text())["tasks"][0]["modes"]
+                          for n in ("both", "paced", "paper"))
+    assert set(both) == {"binary", "delta", "binary@track-pace=0.5", "delta@track-pace=0.5"}
+    for mode in ("binary", "delta"):
+        assert both[mode] == paper[mode]
+        assert both[f"{mode}@track-pace=0.5"] == paced[mode]
+    for bad in ("pace=1", "track-pace=-1", "track-pace=x"):
+        refused = run(*common, "--compare-gates", bad, expect=2)
+        assert "--compare-gates" in refused.stderr
+
+
 def test_eval_rotates_the_reference_through_the_successes(tmp_path):
     for name, frames, seed in [("ref.mp4", 12, 1), ("ok1.mp4", 14, 2), ("ok2.mp4", 13, 3), ("bad.mp4", 12, 4)]:
         write_video(tmp_path / name, frames, seed)
