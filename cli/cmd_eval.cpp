@@ -42,28 +42,19 @@ std::vector<eval::Perturbation> parse_perturbations(const std::string& text) {
   return out;
 }
 
-// The run's gate (--track-pace), then one per --compare-gates entry: the run's gate with the entry's KEY=VALUE
-// settings (joined by '+'), named by the entry.
+// The run's gate (--track-pace), then one per --compare-gates entry `track-pace=P`, named by the entry.
 std::vector<eval::NamedGate> parse_gates(const GateOptions& base, const std::string& list) {
+  constexpr const char* kKey = "track-pace=";
   std::vector<eval::NamedGate> gates = {{"", base}};
   for (const std::string& entry : split_list(list)) {
-    eval::NamedGate gate{entry, base};
-    size_t begin = 0;
-    while (begin <= entry.size()) {
-      const size_t end = std::min(entry.find('+', begin), entry.size());
-      const std::string setting = entry.substr(begin, end - begin);
-      const size_t equals = setting.find('=');
-      const std::string key = setting.substr(0, equals);
-      char* parse_end = nullptr;
-      const std::string text = equals == std::string::npos ? "" : setting.substr(equals + 1);
-      const double value = std::strtod(text.c_str(), &parse_end);
-      if (text.empty() || *parse_end != '\0' || !std::isfinite(value) || value < 0) {
-        throw UsageError("--compare-gates: '" + setting + "' is not KEY=VALUE with a finite VALUE >= 0");
-      }
-      if (key != "track-pace") throw UsageError("--compare-gates: unknown setting '" + key + "' (expected track-pace)");
-      gate.options.track_pace = value;
-      begin = end + 1;
+    const std::string text = entry.rfind(kKey, 0) == 0 ? entry.substr(std::string(kKey).size()) : "";
+    char* parse_end = nullptr;
+    const double pace = std::strtod(text.c_str(), &parse_end);
+    if (text.empty() || *parse_end != '\0' || !std::isfinite(pace) || pace < 0) {
+      throw UsageError("--compare-gates: '" + entry + "' is not track-pace=P with a finite P >= 0");
     }
+    eval::NamedGate gate{entry, base};
+    gate.options.track_pace = pace;
     gates.push_back(std::move(gate));
   }
   return gates;
@@ -136,9 +127,8 @@ int run_eval(const std::vector<std::string>& argv) {
                     "also measure under perturbations: all, or a list of glare, colour-shift, occlusion, "
                     "warp, 2x-slower, 2x-faster, pauses");
   parser.add_option("compare-gates", "LIST",
-                    "also replay every mode under these gate settings, comma-separated, each KEY=VALUE settings "
-                    "joined by '+' over the run's own (key: track-pace), reported as MODE@SETTING: e.g. "
-                    "track-pace=1,track-pace=2");
+                    "also replay every mode under these gate settings, comma-separated, each track-pace=P, "
+                    "reported as MODE@track-pace=P: e.g. track-pace=1,track-pace=2");
   parser.add_flag("no-audit", "skip the reward-hacking probes");
   parser.add_flag("rotate-references",
                   "each successful episode of a task in turn as the reference, the others its successes; "

@@ -55,7 +55,6 @@ void add_matching_options(ArgParser& parser) {
   parser.add_option("track-pace", "P",
                     "follow the best match along the reference, for rollouts up to P times the reference's pace "
                     "(beyond the paper; default 0: off, each scored step's best match on its own)");
-
   parser.add_flag("match-colour",
                   "colour-match each rollout to the reference: the per-channel gain and offset that give its first "
                   "frame the reference's first frame's colour statistics (beyond the paper; default off)");

@@ -359,8 +359,7 @@ std::vector<TaskResult> evaluate(const std::vector<NamedComparator>& comparators
   if (options.rotate_references) check_rotation(sets, options);
   // A bad gate option is rejected here, before any rollout is scored, not at the first replay.
   for (const NamedGate& gate : options.gates) {
-    ProgressGate({{0.0f}, {0.0f}, {0.0f}, 0.0f, 0.0f}, RewardMode::kBinary, gate.options,
-                 options.scoring.score_every, options.scoring.reference.window_step);
+    tracking_window(gate.options.track_pace, options.scoring.score_every, options.scoring.reference.window_step);
   }
   int64_t total = 0, done = 0;
   const int64_t conditions = 1 + static_cast<int64_t>(options.perturbations.size());

@@ -1,11 +1,11 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "model_comparator.h"
 
-#include "rarm/experimental/focus.h"
-
 #include <algorithm>
 #include <iterator>
 #include <utility>
+
+#include "rarm/experimental/focus.h"
 
 namespace rarm::eval {
 namespace {

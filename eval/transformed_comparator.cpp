@@ -21,15 +21,7 @@ class TransformedScorer : public RolloutScorer {
       std::vector<Image> transformed;
       std::vector<uint8_t> buffer;
       for (size_t f = 0; f < frames.size(); ++f) {
-        const FrameView view = episode.apply(frames[f].view(), f == 0, buffer);
-        Image image{view.width, view.height, {}};
-        image.rgb.resize(static_cast<size_t>(view.width) * view.height * 3);
-        const size_t stride = view.row_stride ? view.row_stride : static_cast<size_t>(view.width) * 3;
-        for (int y = 0; y < view.height; ++y) {  // the frames stay RGB: every transform keeps the channel order
-          std::copy_n(view.data + y * stride, static_cast<size_t>(view.width) * 3,
-                      image.rgb.data() + static_cast<size_t>(y) * view.width * 3);
-        }
-        transformed.push_back(std::move(image));
+        transformed.push_back(image_of(episode.apply(frames[f].view(), f == 0, buffer)));
       }
       out.push_back(std::move(inner_->score_each(transformed)[r]));
     }

@@ -28,6 +28,7 @@ ArgParser make_parser() {
   parser.add_option("model", "FILE", "the reward model checkpoint (default: the shipped model)");
   parser.add_option("reference", "VIDEO", "the demonstration (default: the scripted success on seed 900)");
   parser.add_option("track-pace", "P", "rarm rewards: match tracking pace (default 2; 0 = the paper's argmax)");
+  parser.add_option("pixel-slack", "K", "the pixels reward's slack in units of its score spread (default 2.25)");
   parser.add_flag("plus-success", "add the sparse success reward to the source's, as the paper does");
   parser.add_option("envs", "N", "environments stepped in lock-step, scored in one batch (default 1)");
   parser.add_option("env-steps", "N", "the budget in env steps over all envs (default 200000)");
@@ -67,6 +68,7 @@ rarm::drqv2::TrainConfig config_from(const ParsedArgs& args) {
   config.model_path = args.get("model");
   config.reference_path = args.get("reference");
   config.track_pace = args.get_double("track-pace").value_or(2.0);
+  config.pixel_slack = args.get_double("pixel-slack").value_or(2.25);
   config.plus_success = args.has("plus-success");
   config.envs = args.get_int("envs", 1, 1);
   config.env_steps = args.get_int("env-steps", 200000, 1);

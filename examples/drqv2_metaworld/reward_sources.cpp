@@ -199,10 +199,7 @@ std::unique_ptr<RewardSource> make_reward_source(const RewardContext& context) {
       throw std::invalid_argument("the pixels reward needs the demonstration's frames");
     }
     std::vector<Image> demonstration;
-    for (const FrameView& frame : context.demo_frames) {
-      const size_t bytes = size_t(frame.width) * frame.height * 3;
-      demonstration.push_back(Image{frame.width, frame.height, {frame.data, frame.data + bytes}});
-    }
+    for (const FrameView& frame : context.demo_frames) demonstration.push_back(image_of(frame));
     ReferenceOptions options;
     options.slack = context.pixel_slack;
     options.slack_unit = SlackUnit::kSpread;

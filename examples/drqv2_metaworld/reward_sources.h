@@ -45,10 +45,8 @@ struct RewardContext {
   int envs = 1;
   std::shared_ptr<const Reference> reference;  ///< rarm*, pixels (its clip shape) and temporalot
   std::vector<FrameView> demo_frames;          ///< pixels and temporalot: the demonstration's frames (packed RGB)
-  /// pixels: the pixel baseline's slack in units of its score spread, the one `rarm choose-slack --pixels` chose
-  /// for the reward-quality benchmark (docs/reward-quality.md).
-  double pixel_slack = 2.25;
-  double track_pace = 2.0;                     ///< rarm*: the session's match tracking (0 = the paper's)
+  double pixel_slack = 0.0;                    ///< pixels: its slack, in units of its score spread
+  double track_pace = 2.0;                     ///< rarm*, pixels: the session's match tracking (0 = the paper's)
   ThreadPool* pool = nullptr;                  ///< rarm* and temporalot: where the model runs
   TemporalOtOptions temporal_ot;
 };

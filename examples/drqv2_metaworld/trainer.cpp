@@ -69,6 +69,7 @@ struct Trainer::Impl {
     context.envs = config.envs;
     context.reference = reference;
     context.track_pace = config.track_pace;
+    context.pixel_slack = config.pixel_slack;
     context.pool = pool.get();
     context.demo_frames = rarm::views_of(demo_images);
     rewards = make_reward_source(context);
@@ -350,6 +351,7 @@ struct Trainer::Impl {
                                                                       std::to_string(kDemonstrationSeed)
                                                                 : config.reference_path},
                     {"track_pace", config.track_pace},
+                    {"pixel_slack", config.pixel_slack},
                     {"envs", config.envs},
                     {"env_steps", config.env_steps},
                     {"episode_env_steps", config.env.episode_env_steps},

@@ -23,7 +23,10 @@ struct TrainConfig {
   std::string reward = "rarm";
   std::string model_path;      ///< empty: the shipped default model
   std::string reference_path;  ///< empty: the scripted demonstration on kDemonstrationSeed
-  double track_pace = 2.0;     ///< rarm*: the README's recommended match tracking
+  double track_pace = 2.0;     ///< rarm* and pixels: the README's recommended match tracking
+  /// pixels: the pixel baseline's slack in units of its score spread, the one `rarm choose-slack --pixels` chose
+  /// for the reward-quality benchmark (docs/reward-quality.md).
+  double pixel_slack = 2.25;
   bool plus_success = false;   ///< add the sparse success reward to the source's (the paper's setting)
   int envs = 1;
   int64_t env_steps = 200000;  ///< the budget, in env steps (frames) over all envs

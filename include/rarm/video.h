@@ -35,4 +35,8 @@ std::vector<Image> read_frames(const std::string& path, const ReadOptions& optio
 /// Views of `images`, valid while `images` lives.
 std::vector<FrameView> views_of(const std::vector<Image>& images);
 
+/// A tightly packed RGB copy of `frame`, whatever its channel order and row stride. Throws rarm::Error(kArgument)
+/// for an invalid frame.
+Image image_of(const FrameView& frame);
+
 }  // namespace rarm

@@ -89,8 +89,7 @@ void bind_gate(py::module_& module) {
       .def_property_readonly("thresholds", &per_clip<&GateCalibration::thresholds>, "δ_j = m_j − Δ_j, float32 (M,).")
       .def_readonly("slack", &GateCalibration::slack, "Δ in score units (in step units, the mean over the clips).")
       .def_readonly("score_spread", &GateCalibration::score_spread,
-                    "Standard deviation of the off-diagonal self-scores (0 if M = 1).")
-;
+                    "Standard deviation of the off-diagonal self-scores (0 if M = 1).");
   module.def("calibrate_gate", &calibrate, py::arg("self_scores"), py::arg("slack"), py::kw_only(),
              py::arg("slack_unit") = "score",
              "Calibrates the gate from the (M, M) self-scores g(r_j, r_k) of any comparator (row = query clip j) "

@@ -153,8 +153,9 @@ void bind_session(py::module_& module) {
            "score_every: score every k-th frame once a full clip exists. mode: \"binary\" (the paper), "
            "\"delta\" (rewards sum to the final progress), \"ungated\" or \"similarity\" (ablations). "
            "track_pace: follow the best match along the reference for rollouts up to this many times the "
-           "reference's pace (beyond the paper; 0, the default, is off). keep_scores: fill Step.scores. threads: the session's "
-           "own compute threads. The session applies the reference's frame transforms (Reference.transforms).")
+           "reference's pace (beyond the paper; 0, the default, is off). keep_scores: fill Step.scores. threads: "
+           "the session's own compute threads. The session applies the reference's frame transforms "
+           "(Reference.transforms).")
       .def(
           "push",
           [](PySession& s, const py::object& frame, bool bgr) {

@@ -6,33 +6,16 @@
 
 #include <opencv2/imgproc.hpp>
 
+#include "rarm/video.h"
 #include "util/check.h"
 
 namespace rarm {
 namespace {
 
-// `frame` as one tightly packed RGB buffer.
-std::vector<uint8_t> packed_rgb(const FrameView& frame) {
-  validate_frame(frame);
-  const size_t stride = frame.row_stride ? frame.row_stride : static_cast<size_t>(frame.width) * 3;
-  std::vector<uint8_t> out(static_cast<size_t>(frame.width) * frame.height * 3);
-  for (int y = 0; y < frame.height; ++y) {
-    const uint8_t* in = frame.data + static_cast<size_t>(y) * stride;
-    uint8_t* row = out.data() + static_cast<size_t>(y) * frame.width * 3;
-    for (int x = 0; x < frame.width; ++x) {
-      const bool bgr = frame.format == PixelFormat::kBGR;
-      for (int c = 0; c < 3; ++c) row[3 * x + c] = in[3 * x + (bgr ? 2 - c : c)];
-    }
-  }
-  return out;
-}
-
 class ChangeRebasing final : public FrameTransform {
  public:
-  // The demonstration's first frame, RGB.
   struct Target final : Demonstration {
-    int width = 0, height = 0;
-    std::vector<uint8_t> first_rgb;
+    Image first;  // the demonstration's first frame
   };
 
   class Episode final : public FrameTransform::Episode {
@@ -42,9 +25,10 @@ class ChangeRebasing final : public FrameTransform {
     void start(const FrameView& first_frame) override {
       validate_frame(first_frame);
       first_ = first_frame;
-      first_pixels_ = packed_rgb(first_frame);
-      // The reference's first frame at the episode's size, in the episode's channel order.
-      cv::Mat from(reference_.height, reference_.width, CV_8UC3, const_cast<uint8_t*>(reference_.first_rgb.data()));
+      first_pixels_ = image_of(first_frame).rgb;
+      // The reference's first frame at the episode's size.
+      const Image& reference = reference_.first;
+      cv::Mat from(reference.height, reference.width, CV_8UC3, const_cast<uint8_t*>(reference.rgb.data()));
       cv::Mat to;
       cv::resize(from, to, cv::Size(first_frame.width, first_frame.height), 0, 0, cv::INTER_AREA);
       // base = reference − episode's first frame, per byte in the episode frames' channel order.
@@ -89,9 +73,7 @@ class ChangeRebasing final : public FrameTransform {
   std::shared_ptr<const Demonstration> prepare(const std::vector<FrameView>& frames) const override {
     RARM_CHECK(!frames.empty(), ErrorCode::kArgument, "change rebasing: the reference has no frames");
     auto target = std::make_shared<Target>();
-    target->width = frames.front().width;
-    target->height = frames.front().height;
-    target->first_rgb = packed_rgb(frames.front());
+    target->first = image_of(frames.front());
     return target;
   }
 

@@ -100,4 +100,19 @@ std::vector<FrameView> views_of(const std::vector<Image>& images) {
   return views;
 }
 
+Image image_of(const FrameView& frame) {
+  validate_frame(frame);
+  const size_t stride = frame.row_stride ? frame.row_stride : static_cast<size_t>(frame.width) * 3;
+  const bool bgr = frame.format == PixelFormat::kBGR;
+  Image image{frame.width, frame.height, std::vector<uint8_t>(static_cast<size_t>(frame.width) * frame.height * 3)};
+  for (int y = 0; y < frame.height; ++y) {
+    const uint8_t* in = frame.data + static_cast<size_t>(y) * stride;
+    uint8_t* out = image.rgb.data() + static_cast<size_t>(y) * frame.width * 3;
+    for (int x = 0; x < frame.width; ++x) {
+      for (int c = 0; c < 3; ++c) out[3 * x + c] = in[3 * x + (bgr ? 2 - c : c)];
+    }
+  }
+  return image;
+}
+
 }  // namespace rarm

@@ -49,10 +49,12 @@ std::shared_ptr<const Reference> Reference::from_frames(std::shared_ptr<const Mo
   impl->transforms = prepare_transforms(options.transforms, frames);
   std::vector<FrameView> seen = frames;  // the frames as the model sees them
   // One buffer per frame and transform: a transform's output may point into the one before it.
-  std::vector<std::vector<uint8_t>> changed(frames.size() * impl->transforms.size());
-  for (size_t i = 0; i < impl->transforms.size(); ++i) {
+  const size_t transform_count = impl->transforms.size();
+  std::vector<std::vector<uint8_t>> changed(frames.size() * transform_count);
+  for (size_t i = 0; i < transform_count; ++i) {
+    const FrameTransform::Demonstration& demonstration = *impl->transforms[i].demonstration;
     for (size_t f = 0; f < seen.size(); ++f) {
-      seen[f] = impl->transforms[i].demonstration->demonstration_frame(seen[f], changed[f * impl->transforms.size() + i]);
+      seen[f] = demonstration.demonstration_frame(seen[f], changed[f * transform_count + i]);
     }
   }
   const detail::ModelImpl& m = detail::impl_of(*model);

@@ -12,7 +12,6 @@
 
 #include "demonstration.h"
 #include "pixel_comparator.h"
-#include "reward_sources.h"
 #include "sim_test_support.h"
 #include "trainer.h"
 
@@ -47,9 +46,8 @@ TrainConfig small_config(const std::filesystem::path& assets, const std::string&
 // Two envs in lock-step, each reward source's sessions fed one frame per agent step (the model's in one push_batch
 // call): each env's replayed episode holds exactly what a session of its own gives the same frames. Returns
 // the reward paid over both episodes.
-double expect_replay_holds_session_rewards(const std::filesystem::path& assets, const std::string& reward,
+double expect_replay_holds_session_rewards(const std::filesystem::path& assets, TrainConfig config,
                                            const std::function<RewardSession(const std::vector<Image>&)>& session_on) {
-  TrainConfig config = small_config(assets, reward, reward + "_rewards");
   config.envs = 2;
   config.env_steps = 200;        // one episode of 50 agent steps in each env
   config.seed_frames = 1000000;  // no updates: the actions are the seeded uniform ones
@@ -100,22 +98,27 @@ SessionOptions tracked() {
 
 TEST(TrainingLoop, ReplayHoldsTheSessionsRewards) {
   RARM_SIM_ASSETS_OR_SKIP(assets);
-  const double paid = expect_replay_holds_session_rewards(assets, "rarm", [](const std::vector<Image>& demo) {
+  const TrainConfig config = small_config(assets, "rarm", "rarm_rewards");
+  const double paid = expect_replay_holds_session_rewards(assets, config, [](const std::vector<Image>& demo) {
     return RewardSession(Reference::from_frames(Model::load(Model::default_path()), views_of(demo)), tracked());
   });
   EXPECT_GT(paid, 0.0);  // not two empty reward streams
 }
 
-// The pixel baseline drives the same sessions through a ScoreSource, at the slack the example gives it.
+// The pixel baseline drives the same sessions through a ScoreSource, at the run's slack: one wide enough that the
+// gate passes random actions' frames, so that the rewards compared are not all 0.
 TEST(TrainingLoop, ReplayHoldsThePixelBaselinesRewards) {
   RARM_SIM_ASSETS_OR_SKIP(assets);
-  expect_replay_holds_session_rewards(assets, "pixels", [](const std::vector<Image>& demo) {
+  TrainConfig config = small_config(assets, "pixels", "pixels_rewards");
+  config.pixel_slack = 100.0;
+  const double paid = expect_replay_holds_session_rewards(assets, config, [&](const std::vector<Image>& demo) {
     ReferenceOptions options;
-    options.slack = RewardContext{}.pixel_slack;
+    options.slack = config.pixel_slack;
     options.slack_unit = SlackUnit::kSpread;
     const auto model = Model::load(Model::default_path());
     return RewardSession(eval::pixel_score_source(demo, model->config(), options), tracked());
   });
+  EXPECT_GT(paid, 0.0);
 }
 
 // A run stopped at its checkpoint and started again with a larger budget continues where it was.
