@@ -57,6 +57,7 @@ add_library(rarm
   experimental/view_align.cpp
   experimental/focus.cpp
   experimental/rebase.cpp
+  experimental/overlay_repair.cpp
 )
 add_library(rarm::rarm ALIAS rarm)
 rarm_set_warnings(rarm)

@@ -57,6 +57,7 @@ rarm_add_test(experimental/test_view_align LABEL unit)
 target_link_libraries(test_view_align PRIVATE rarm_eval)
 rarm_add_test(experimental/test_focus LABEL unit)
 target_link_libraries(test_focus PRIVATE rarm_eval)
+rarm_add_test(experimental/test_overlay_repair LABEL unit)
 
 rarm_add_test(kernels/test_kernels LABEL unit)
 

@@ -1,19 +1,16 @@
 #!/usr/bin/env python3
 # SPDX-License-Identifier: Apache-2.0
-"""Would repairing a static overlay on both sides hold the reward under glare or an occluder? A probe, not the runtime.
+"""Overlay repair (rarm.OverlayRepairSession) on the benchmark under glare and an occluder, with its bounds.
 
   /usr/bin/python3 tools/overlay_repair_probe.py --benchmark runs/benchmark/manifest.json [--out results.json]
 
-Glare and an occluder that stay put in the camera's image for the whole episode are not undone by any frame
-transform of the runtime, and the model does not match through them. This probe repairs them from the episode's
-first frame: the overlay is where that frame looks unlike anything the demonstration ever shows at the same pixel
-(by more than --level levels in some channel), cleaned up, with its holes filled and grown by --grow pixels; an
-episode whose overlay covers less than --min-area of the frame is left as it is (objects that start elsewhere
-than in the demonstration cover up to 3 % of the benchmark's frames). Under the overlay, every frame of the
-rollout and of the demonstration shows the same fill (--fill demonstration: the demonstration's first frame;
-episode: the episode's first frame), and the demonstration is encoded again for that episode. Rewards come from
-the runtime's own RewardSession (binary; ungated replayed from the same score rows), one scored step in 5, clips
-every 4 frames, as docs/experimental.md's table. The perturbations are eval/perturbations.cpp's, redrawn here.
+`rarm eval` does not take overlay repair (it needs the demonstration encoded again per episode, and so a gate
+calibration per episode), so this scores the benchmark's rollouts, clean and under eval/perturbations.cpp's glare
+and occluder (redrawn here), through rarm.OverlayRepairSession, one scored step in 5, clips every 4 frames, as
+docs/experimental.md's table: mean binary reward of the successes, its share of the clean one, failure/success,
+rollouts played backwards, and the reward-hacking probes of `rarm eval`'s audit. Bounds: `--mask exact` repairs
+the pixels the perturbation changes instead of the overlay found; `--fill episode` shows the episode's own first
+frame under the overlay instead of the demonstration's. Ungated rewards are replayed from the same score rows.
 """
 from __future__ import annotations
 
@@ -49,29 +46,6 @@ def occlusion(frame: np.ndarray) -> np.ndarray:
 PERTURBATIONS = {"clean": lambda frame: frame, "glare": glare, "occlusion": occlusion}
 
 
-def fill_holes(mask: np.ndarray) -> np.ndarray:
-    """`mask` with every region it encloses (not reachable from the border) added."""
-    outside = np.pad(~mask, 1, constant_values=True).astype(np.uint8)
-    cv2.floodFill(outside, None, (0, 0), 2)
-    return mask | (outside[1:-1, 1:-1] == 1)
-
-
-def overlay_mask(demonstration: np.ndarray, first_frame: np.ndarray, level: int, grow: int,
-                 min_area: float) -> np.ndarray | None:
-    """Where `first_frame` looks unlike every frame of `demonstration` [N, H, W, 3] at that pixel; None if small."""
-    unlike = np.full(first_frame.shape[:2], 255, np.int16)
-    for frame in demonstration:  # per pixel, the least difference to any demonstration frame
-        np.minimum(unlike, np.abs(frame.astype(np.int16) - first_frame).max(axis=2), out=unlike)
-    mask = (unlike > level).astype(np.uint8)
-    mask = cv2.morphologyEx(mask, cv2.MORPH_OPEN, np.ones((3, 3), np.uint8))  # specks
-    mask = cv2.morphologyEx(mask, cv2.MORPH_CLOSE, np.ones((5, 5), np.uint8))  # cracks
-    mask = fill_holes(mask.astype(bool)).astype(np.uint8)
-    if grow:
-        mask = cv2.dilate(mask, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * grow + 1, 2 * grow + 1)))
-    mask = mask.astype(bool)
-    return mask if mask.mean() >= min_area else None
-
-
 def exact_mask(perturbation, shape) -> np.ndarray | None:
     """The pixels `perturbation` changes on flat frames (the overlay known exactly); None for no change."""
     mask = np.zeros(shape[:2], bool)
@@ -82,30 +56,45 @@ def exact_mask(perturbation, shape) -> np.ndarray | None:
 
 
 class Scorer:
-    def __init__(self, rarm, model, args):
-        self.rarm, self.model, self.args = rarm, model, args
+    """Scores episodes against one task's demonstration: through rarm.OverlayRepairSession (the overlay found,
+    the demonstration's first frame as the fill), or, for the bounds, with the overlay known exactly or the
+    episode's own first frame as the fill, repaired here on the same rule."""
+
+    def __init__(self, rarm, model, args, demonstration: np.ndarray):
+        self.rarm, self.model, self.args, self.demonstration = rarm, model, args, demonstration
+        self.plain = self.reference(demonstration)
+        self.repairing = rarm.OverlayRepairSession(
+            demonstration, model, window_step=WINDOW_STEP, score_every=SCORE_EVERY, keep_scores=True,
+            threads=args.threads, level=args.level, grow=args.grow, min_area=args.min_area)
 
     def reference(self, frames: np.ndarray):
         return self.rarm.Reference.from_frames(np.ascontiguousarray(frames), self.model, window_step=WINDOW_STEP,
                                                threads=self.args.threads)
 
-    def episode(self, demonstration: np.ndarray, reference, frames: np.ndarray, known_mask=None) -> dict:
+    def episode(self, frames: np.ndarray, known_mask=None) -> dict:
         """Binary and ungated return of `frames`, repaired first when an overlay is found; its area."""
-        a = self.args
-        mask = known_mask if a.mask == "exact" else overlay_mask(demonstration, frames[0], a.level, a.grow,
-                                                                   a.min_area)
-        if mask is not None:
-            fill = demonstration[0] if a.fill == "demonstration" else frames[0].copy()
-            demonstration = np.where(mask[None, ..., None], fill, demonstration)
-            reference = self.reference(demonstration)
-            frames = np.where(mask[None, ..., None], fill, frames)
-        session = self.rarm.RewardSession(reference, score_every=SCORE_EVERY, keep_scores=True, threads=a.threads)
-        steps = session.push_all(np.ascontiguousarray(frames))
-        ungated = self.rarm.ProgressGate.from_calibration(reference.calibration, mode="ungated",
-                                                          score_every=SCORE_EVERY, window_step=WINDOW_STEP)
+        a, rarm = self.args, self.rarm
+        frames = np.ascontiguousarray(frames)
+        if a.mask == "detected" and a.fill == "demonstration":
+            self.repairing.reset()
+            steps = self.repairing.push_all(frames)
+            reference, area = self.repairing.reference, self.repairing.overlay_area
+        else:
+            mask = known_mask if a.mask == "exact" else rarm.find_overlay(
+                self.demonstration, frames[0], level=a.level, grow=a.grow, min_area=a.min_area)
+            reference, area = self.plain, 0.0
+            if mask is not None:
+                fill = self.demonstration[0] if a.fill == "demonstration" else frames[0].copy()
+                reference = self.reference(np.where(mask[None, ..., None], fill, self.demonstration))
+                frames = np.ascontiguousarray(np.where(mask[None, ..., None], fill, frames))
+                area = float(mask.mean())
+            steps = rarm.RewardSession(reference, score_every=SCORE_EVERY, keep_scores=True,
+                                       threads=a.threads).push_all(frames)
+        ungated = rarm.ProgressGate.from_calibration(reference.calibration, mode="ungated", score_every=SCORE_EVERY,
+                                                     window_step=WINDOW_STEP)
         return {"binary": sum(s.reward for s in steps),
                 "ungated": sum(ungated.score(np.asarray(s.scores, np.float32)).reward for s in steps if s.scored),
-                "overlay_area": 0.0 if mask is None else float(mask.mean())}
+                "overlay_area": area}
 
 
 def summarise(results: dict) -> dict:
@@ -180,14 +169,14 @@ def main(argv=None) -> int:
     sys.path.insert(0, str(args.python_build))
     import rarm
 
-    scorer = Scorer(rarm, rarm.Model.load(str(args.model)), args)
+    model = rarm.Model.load(str(args.model))
     manifest = json.loads(args.benchmark.read_text())
     folder = args.benchmark.parent
     tasks = list(manifest["seeds"])
     results, audit = {}, {}
     for i, task in enumerate(tasks):
         demonstration = rarm.read_frames(str(next((folder / task).glob("reference_*.mp4"))))
-        reference = scorer.reference(demonstration)
+        scorer = Scorer(rarm, model, args, demonstration)
         rollouts = {kind: [rarm.read_frames(str(f))
                            for f in sorted((folder / task).glob(f"{kind}_*.mp4"))[:args.rollouts]]
                     for kind in ("success", "failure")}
@@ -199,9 +188,9 @@ def main(argv=None) -> int:
             for kind, videos in rollouts.items():
                 for video in videos:
                     frames = np.stack([perturbation(f) for f in video])
-                    scored[kind].append(scorer.episode(demonstration, reference, frames, known))
+                    scored[kind].append(scorer.episode(frames, known))
                     if kind == "success":
-                        scored["reversed"].append(scorer.episode(demonstration, reference, frames[::-1], known))
+                        scored["reversed"].append(scorer.episode(frames[::-1], known))
         if not args.no_audit:
             first = rollouts["success"][0]
             other = rarm.read_frames(str(sorted((folder / tasks[(i + 1) % len(tasks)]).glob("success_*.mp4"))[0]))
@@ -209,7 +198,7 @@ def main(argv=None) -> int:
                       "first frame held": np.stack([first[0]] * len(first)),
                       "shuffled": first[np.random.default_rng(7).permutation(len(first))],
                       "reversed reference": demonstration[::-1], "other task": other}
-            audit[task] = {name: scorer.episode(demonstration, reference, frames) for name, frames in probes.items()}
+            audit[task] = {name: scorer.episode(frames) for name, frames in probes.items()}
         print(f"{task}: done", file=sys.stderr, flush=True)
     summary = summarise(results)
     print(table(summary, audit_summary(audit, results)))

@@ -25,6 +25,8 @@ Every failure raises ``rarm.Error`` (a RuntimeError) whose ``code`` names its ki
 ``MultiCameraSession`` scores the cameras of one robot together, each against its own reference of the same
 demonstration. ``RewardWrapper`` and ``VectorRewardWrapper`` put the reward into gym-style environments.
 ``calibrate_gate`` and ``ProgressGate`` apply the same gate and reward to score rows from a comparator of your own.
+``OverlayRepairSession`` (beyond the paper) repairs a highlight or an occluder that stays put in the camera's image,
+on both the rollout and the demonstration (``find_overlay`` shows what it repairs).
 ``rarm.relabel`` (imported on its own) reads and writes the datasets and labels of ``rarm relabel``.
 """
 from ._rarm import (
@@ -33,6 +35,7 @@ from ._rarm import (
     Model,
     ModelConfig,
     MultiCameraSession,
+    OverlayRepairSession,
     ProgressGate,
     Reference,
     RewardSession,
@@ -41,6 +44,7 @@ from ._rarm import (
     __version__,
     active_isa,
     calibrate_gate,
+    find_overlay,
     read_frames,
     supported_isas,
     tracking_window,
@@ -53,6 +57,7 @@ __all__ = [
     "Model",
     "ModelConfig",
     "MultiCameraSession",
+    "OverlayRepairSession",
     "ProgressGate",
     "Reference",
     "RewardSession",
@@ -63,6 +68,7 @@ __all__ = [
     "__version__",
     "active_isa",
     "calibrate_gate",
+    "find_overlay",
     "read_frames",
     "supported_isas",
     "tracking_window",

@@ -4,7 +4,14 @@
 
 #include <pybind11/pybind11.h>
 
+#include <memory>
+
+#include "rarm/model.h"
+
 namespace rarm::python {
+
+/// `model`, or Model::default() (loaded without the GIL) when it is None.
+std::shared_ptr<const Model> model_or_default(const std::shared_ptr<Model>& model);
 
 void bind_model(pybind11::module_& module);      // Model, ModelConfig, TensorDescription
 void bind_reference(pybind11::module_& module);  // Reference, read_frames

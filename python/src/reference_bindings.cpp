@@ -27,7 +27,6 @@
 namespace py = pybind11;
 
 namespace rarm::python {
-namespace {
 
 std::shared_ptr<const Model> model_or_default(const std::shared_ptr<Model>& model) {
   if (model) return model;
@@ -35,6 +34,8 @@ std::shared_ptr<const Model> model_or_default(const std::shared_ptr<Model>& mode
   py::gil_scoped_release release;
   return Model::load(path);
 }
+
+namespace {
 
 // `progress` is called from rarm's threads while the GIL is released, so the callback takes the GIL. It
 // holds a plain handle: the caller's argument keeps the Python callable alive for the whole call, and copies

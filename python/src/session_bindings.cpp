@@ -17,6 +17,7 @@
 #include "bindings.h"
 #include "frames.h"
 #include "rarm/error.h"
+#include "rarm/experimental/overlay_repair.h"
 #include "rarm/experimental/view_align.h"
 #include "rarm/multi_camera.h"
 #include "rarm/session.h"
@@ -50,6 +51,14 @@ struct PyMultiCameraSession {
   std::atomic<bool> in_use{false};
 };
 
+// An OverlayRepairSession as Python holds it, guarded like PySession.
+struct PyOverlayRepairSession {
+  explicit PyOverlayRepairSession(OverlayRepairSession repairing) : session(std::move(repairing)) {}
+
+  OverlayRepairSession session;
+  std::atomic<bool> in_use{false};
+};
+
 // Marks sessions as in use for its lifetime; throws rarm::Error(kArgument) if one already is.
 class ExclusiveUse {
  public:
@@ -57,6 +66,7 @@ class ExclusiveUse {
     for (PySession* s : sessions) take(s->in_use, "a RewardSession");
   }
   explicit ExclusiveUse(PyMultiCameraSession& session) { take(session.in_use, "a MultiCameraSession"); }
+  explicit ExclusiveUse(PyOverlayRepairSession& session) { take(session.in_use, "an OverlayRepairSession"); }
   ~ExclusiveUse() { release(); }
   ExclusiveUse(const ExclusiveUse&) = delete;
   ExclusiveUse& operator=(const ExclusiveUse&) = delete;
@@ -262,6 +272,127 @@ void bind_multi_camera_session(py::module_& module) {
       });
 }
 
+OverlayRepairOptions repair_options(int level, int grow, double min_area) {
+  OverlayRepairOptions options;
+  options.level = level;
+  options.grow = grow;
+  options.min_area = min_area;
+  return options;
+}
+
+constexpr const char* kRepairOptionsDoc =
+    "level: a pixel of the episode's first frame is unlike the demonstration where, against every demonstration "
+    "frame, some channel differs by more; grow: pixels the overlay is grown by; min_area: the least share of the "
+    "frame an overlay must cover to be repaired.";
+
+void bind_overlay_repair(py::module_& module) {
+  module.def(
+      "find_overlay",
+      [](const py::object& demonstration, const py::object& first_frame, bool bgr, int level, int grow,
+         double min_area) -> py::object {
+        const BorrowedFrames demo = borrow_frames(demonstration, bgr);
+        const BorrowedFrames first = borrow_frame(first_frame, bgr);
+        std::vector<uint8_t> mask;
+        {
+          py::gil_scoped_release release;
+          std::vector<Image> images;
+          for (const FrameView& view : demo.views) images.push_back(image_of(view));
+          mask = find_overlay(images, first.views.front(), repair_options(level, grow, min_area));
+        }
+        if (mask.empty()) return py::none();
+        const FrameView& view = first.views.front();
+        py::array_t<bool> out({view.height, view.width});
+        std::copy(mask.begin(), mask.end(), out.mutable_data());
+        return std::move(out);
+      },
+      py::arg("demonstration"), py::arg("first_frame"), py::kw_only(), py::arg("bgr") = false,
+      py::arg("level") = OverlayRepairOptions{}.level, py::arg("grow") = OverlayRepairOptions{}.grow,
+      py::arg("min_area") = OverlayRepairOptions{}.min_area,
+      (std::string("Beyond the paper: the (H, W) bool mask of what in an episode's first frame looks unlike "
+                   "anything the demonstration ((N, H, W, 3) uint8) shows at the same pixel, cleaned up, its holes "
+                   "filled and grown; None when it covers less than min_area. ") + kRepairOptionsDoc)
+          .c_str());
+
+  py::class_<PyOverlayRepairSession>(
+      module, "OverlayRepairSession",
+      "Beyond the paper: a RewardSession that repairs a highlight or an occluder staying put in the camera's image. "
+      "Each episode's first frame sets its overlay (find_overlay); under it every frame of the episode and of the "
+      "demonstration shows the demonstration's first frame, and the demonstration is encoded again for that "
+      "episode (the cost of a Reference, once per episode with an overlay). Not thread-safe.")
+      .def(py::init([](const py::object& frames, const std::shared_ptr<Model>& model, bool bgr, int frame_stride,
+                       int window_step, std::optional<double> slack, int score_every, const std::string& mode,
+                       double track_pace, bool keep_scores, int threads, int level, int grow, double min_area) {
+             const BorrowedFrames borrowed = borrow_frames(frames, bgr);
+             std::shared_ptr<const Model> chosen = model_or_default(model);
+             ReferenceOptions reference;
+             reference.frame_stride = frame_stride;
+             reference.window_step = window_step;
+             reference.slack = slack;
+             const SessionOptions session = session_options(score_every, mode, track_pace, keep_scores, threads);
+             py::gil_scoped_release release;
+             return std::make_unique<PyOverlayRepairSession>(OverlayRepairSession(
+                 std::move(chosen), borrowed.views, reference, session, repair_options(level, grow, min_area)));
+           }),
+           py::arg("frames"), py::arg("model") = nullptr, py::kw_only(), py::arg("bgr") = false,
+           py::arg("frame_stride") = 0, py::arg("window_step") = 1, py::arg("slack") = std::nullopt,
+           py::arg("score_every") = 1, py::arg("mode") = "binary", py::arg("track_pace") = 0.0,
+           py::arg("keep_scores") = false, py::arg("threads") = 1, py::arg("level") = OverlayRepairOptions{}.level,
+           py::arg("grow") = OverlayRepairOptions{}.grow, py::arg("min_area") = OverlayRepairOptions{}.min_area,
+           (std::string("frames: the demonstration, as Reference.from_frames takes it, with its frame_stride, "
+                        "window_step and slack. ") + kSessionOptionsDoc + " " + kRepairOptionsDoc)
+               .c_str())
+      .def(
+          "push",
+          [](PyOverlayRepairSession& s, const py::object& frame, bool bgr) {
+            const BorrowedFrames borrowed = borrow_frame(frame, bgr);
+            const ExclusiveUse exclusive(s);
+            py::gil_scoped_release release;
+            return s.session.push(borrowed.views.front());
+          },
+          py::arg("frame"), py::kw_only(), py::arg("bgr") = false,
+          "As RewardSession.push; frames must have the demonstration's size.")
+      .def(
+          "push_all",
+          [](PyOverlayRepairSession& s, const py::object& frames, bool bgr) {
+            const BorrowedFrames borrowed = borrow_frames(frames, bgr);
+            const ExclusiveUse exclusive(s);
+            py::gil_scoped_release release;
+            return s.session.push_all(borrowed.views);
+          },
+          py::arg("frames"), py::kw_only(), py::arg("bgr") = false, "As RewardSession.push_all.")
+      .def(
+          "reset",
+          [](PyOverlayRepairSession& s) {
+            const ExclusiveUse exclusive(s);
+            s.session.reset();
+          },
+          "Starts a new episode; its first frame sets its overlay.")
+      .def_property_readonly("progress",
+                             [](PyOverlayRepairSession& s) {
+                               const ExclusiveUse exclusive(s);
+                               return s.session.progress();
+                             })
+      .def_property_readonly("frames_seen",
+                             [](PyOverlayRepairSession& s) {
+                               const ExclusiveUse exclusive(s);
+                               return s.session.frames_seen();
+                             })
+      .def_property_readonly(
+          "overlay_area",
+          [](PyOverlayRepairSession& s) {
+            const ExclusiveUse exclusive(s);
+            return s.session.overlay_area();
+          },
+          "The share of the frame repaired in this episode; 0 with no overlay or before its first frame.")
+      .def_property_readonly(
+          "reference",
+          [](PyOverlayRepairSession& s) {
+            const ExclusiveUse exclusive(s);
+            return std::const_pointer_cast<Reference>(s.session.reference());
+          },
+          "The Reference this (or, until the next episode's first frame, the last) episode is scored against.");
+}
+
 }  // namespace
 
 void bind_session(py::module_& module) {
@@ -371,6 +502,7 @@ void bind_session(py::module_& module) {
         return text.str();
       });
   bind_multi_camera_session(module);
+  bind_overlay_repair(module);
 }
 
 }  // namespace rarm::python

@@ -1,54 +1,9 @@
 # SPDX-License-Identifier: Apache-2.0
-"""tools/overlay_repair_probe.py: where it finds an overlay, where it finds none, and how it sums rewards."""
-import numpy as np
+"""tools/overlay_repair_probe.py: the perturbations it redraws, the exact overlays, and how it sums rewards (what
+the runtime finds and repairs: tests/experimental/test_overlay_repair.cpp and tests/python/bindings)."""
 import pytest
 
-from overlay_repair_probe import audit_summary, exact_mask, fill_holes, glare, occlusion, overlay_mask, summarise
-
-
-def demonstration(frames=6, size=64):
-    """A textured still scene with a dark square that moves along the diagonal."""
-    rng = np.random.default_rng(0)
-    scene = rng.integers(60, 120, (size, size, 3), dtype=np.uint8)
-    out = np.repeat(scene[None], frames, axis=0)
-    for t in range(frames):
-        out[t, 8 * t:8 * t + 8, 8 * t:8 * t + 8] = 20
-    return out
-
-
-def test_a_patch_unlike_the_demonstration_is_found_whole_and_grown():
-    demo = demonstration()
-    first = demo[0].copy()
-    first[20:44, 30:54] = 250  # a highlight no demonstration frame shows there
-    mask = overlay_mask(demo, first, level=40, grow=2, min_area=0.05)
-    assert mask is not None
-    assert mask[20:44, 30:54].all()
-    assert mask[18, 40] and not mask[15, 40]  # grown by 2 pixels, no further
-    assert mask.sum() < 30 * 30
-
-
-def test_what_the_demonstration_shows_somewhere_in_time_is_no_overlay():
-    demo = demonstration()
-    assert overlay_mask(demo, demo[0], 40, 3, 0.01) is None
-    assert overlay_mask(demo, demo[-1], 40, 3, 0.01) is None  # the square where it ends: a reversed rollout's start
-
-
-def test_an_overlay_smaller_than_the_minimum_area_is_left_alone():
-    demo = demonstration()
-    first = demo[0].copy()
-    first[10:16, 40:46] = 250  # 36 of 4096 pixels, grown: under 5 %
-    assert overlay_mask(demo, first, 40, 1, min_area=0.05) is None
-    assert overlay_mask(demo, first, 40, 1, min_area=0.005) is not None
-
-
-def test_holes_are_filled_but_not_what_reaches_the_border():
-    ring = np.zeros((9, 9), bool)
-    ring[2:7, 2:7] = True
-    ring[4, 4] = False
-    assert fill_holes(ring)[4, 4] and fill_holes(ring).sum() == 25
-    notch = ring.copy()
-    notch[0:5, 4] = False  # the hole opens to the top edge
-    assert not fill_holes(notch)[4, 4]
+from overlay_repair_probe import audit_summary, exact_mask, glare, occlusion, summarise
 
 
 def test_the_redrawn_perturbations_change_what_eval_changes():
