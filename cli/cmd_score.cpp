@@ -5,6 +5,7 @@
 
 #include "commands.h"
 #include "pipeline.h"
+#include "rarm/experimental/overlay_repair.h"
 #include "plots.h"
 #include "step_output.h"
 
@@ -36,6 +37,24 @@ void plot_progress(const std::string& path, const std::vector<Step>& steps, cons
   write_progress_plot(path, progress, cumulative, title);
 }
 
+// The rollout's steps through an OverlayRepairSession on the demonstration at `settings.path`; reports the share
+// of the frame it repaired on stderr.
+std::vector<Step> score_repairing_overlays(const ReferenceSettings& settings, const RolloutSettings& rollout,
+                                           const std::vector<Image>& rollout_frames, ThreadPool& pool) {
+  const std::vector<Image> demonstration = read_frames(settings.path, settings.read);
+  ReferenceOptions reference = settings.options;
+  reference.pool = &pool;
+  SessionOptions session_options = rollout.options;
+  session_options.pool = &pool;
+  OverlayRepairSession session(load_model(settings.model_path, settings.precision), views_of(demonstration),
+                               reference, session_options);
+  std::vector<Step> steps = session.push_all(views_of(rollout_frames));
+  if (!settings.quiet) {
+    std::fprintf(stderr, "overlay repair: %.1f %% of the frame repaired\n", 100.0 * session.overlay_area());
+  }
+  return steps;
+}
+
 }  // namespace
 
 int run_score(const std::vector<std::string>& argv) {
@@ -45,6 +64,10 @@ int run_score(const std::vector<std::string>& argv) {
   add_rollout_options(parser);
   parser.add_option("out", "FILE", "write the steps to FILE (.csv or .json) instead of printing a table");
   parser.add_option("plot", "PNG", "draw progress and cumulative reward over the frames");
+  parser.add_flag("repair-overlays",
+                  "find a highlight or occluder that stays put in the camera's image on the rollout's first frame and "
+                  "show the reference's first frame under it, in the rollout and in the reference, which is encoded "
+                  "again (beyond the paper; default off; frames of the reference's size)");
   parser.set_epilog(
       "Prints one row per rollout frame (frame, scored, reward, progress, matched clip, score, threshold,\n"
       "confident), then a summary line. Progress bars go to stderr for work over a second.");
@@ -61,8 +84,10 @@ int run_score(const std::vector<std::string>& argv) {
   // The rollout is read first so that a bad rollout fails before the reference's slow calibration.
   const std::vector<Image> rollout_frames = read_frames(rollout.path, settings.read);
   ThreadPool pool(settings.threads);
-  const auto reference = load_reference(settings, pool);
-  const std::vector<Step> steps = score_rollout(reference, rollout_frames, rollout, pool, settings.quiet);
+  const std::vector<Step> steps =
+      args.has("repair-overlays")
+          ? score_repairing_overlays(settings, rollout, rollout_frames, pool)
+          : score_rollout(load_reference(settings, pool), rollout_frames, rollout, pool, settings.quiet);
 
   switch (format) {
     case OutputFormat::kTable: print_step_table(stdout, steps); break;

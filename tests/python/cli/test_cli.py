@@ -275,6 +275,36 @@ def test_match_colour_undoes_a_change_of_light_in_score_and_eval(tmp_path):
     assert metrics() != expected
 
 
+def test_repair_overlays_scores_a_rollout_under_a_still_highlight_as_the_clean_one(tmp_path):
+    # A textured scene (levels 30-199) with a square sliding along rows 14-19, as PNGs, and the same frames under a
+    # highlight over rows 0-7 that stays put: there the demonstration only ever shows the texture, so repairing the
+    # highlight on both sides gives the clean rollout's scores.
+    rng = np.random.default_rng(4)
+    scene = rng.integers(30, 200, (24, 24, 3), dtype=np.uint8)
+    reference, lit = tmp_path / "reference", tmp_path / "lit"
+    for folder, highlight in ((reference, False), (lit, True)):
+        folder.mkdir()
+        for t in range(10):
+            image = scene.copy()
+            image[14:20, 2 * t:2 * t + 6] = (20, 20, 240)
+            if highlight:
+                image[0:8] = 250
+            cv2.imwrite(str(folder / f"{t:03d}.png"), image[..., ::-1])
+
+    def steps(rollout, *extra):
+        out = tmp_path / "steps.csv"
+        result = run("score", "--reference", reference, "--rollout", rollout, "--model", MODEL, "--threads", 1,
+                     "--mode", "similarity", "--out", out, *extra)
+        return read_csv(out), result.stderr
+
+    clean, _ = steps(reference)
+    repaired, stderr = steps(lit, "--repair-overlays")
+    assert repaired == clean
+    assert re.search(r"overlay repair: (\d+\.\d) % of the frame repaired", stderr).group(1) != "0.0"
+    assert steps(lit)[0] != clean
+    assert "overlay repair: 0.0 %" in steps(reference, "--repair-overlays")[1]
+
+
 def test_align_view_undoes_a_moved_camera_in_score_and_eval(tmp_path):
     # Stripes a few pixels wide over broader waves, a square sliding across, as PNGs, and the same filmed by a
     # camera moved 3 pixels left (the uncovered column repeats the edge). Aligned, the moved rollout's similarity
