@@ -44,6 +44,7 @@ std::vector<Step> score_repairing_overlays(const ReferenceSettings& settings, co
   const std::vector<Image> demonstration = read_frames(settings.path, settings.read);
   ReferenceOptions reference = settings.options;
   reference.pool = &pool;
+  reference.progress = reference_progress_bars(static_cast<int64_t>(demonstration.size()), !settings.quiet);
   SessionOptions session_options = rollout.options;
   session_options.pool = &pool;
   OverlayRepairSession session(load_model(settings.model_path, settings.precision), views_of(demonstration),

@@ -157,25 +157,31 @@ std::shared_ptr<const Reference> load_reference(const ReferenceSettings& setting
 std::shared_ptr<const Reference> encode_reference(const ReferenceSettings& settings,
                                                   std::shared_ptr<const Model> model,
                                                   const std::vector<Image>& frames, ThreadPool& pool) {
-  const auto frame_count = static_cast<int64_t>(frames.size());
-
-  // The library counts frames encoded (1..N), then clips calibrated (N+1..N+M), against one total N+M.
-  // The two phases differ in cost per item, so each gets its own bar, rate and ETA.
-  const bool show = !settings.quiet;
-  ProgressBar encoding("reference", "frames", show);
-  std::unique_ptr<ProgressBar> calibration;
   ReferenceOptions options = settings.options;
   options.pool = &pool;
-  options.progress = [&](int64_t done, int64_t total) {
-    if (!calibration) {
-      encoding.update(std::min(done, frame_count), frame_count);
-      if (done < frame_count) return;
-      encoding.finish();
-      calibration = std::make_unique<ProgressBar>("calibration", "clips", show);
-    }
-    calibration->update(done - frame_count, total - frame_count);
-  };
+  options.progress = reference_progress_bars(static_cast<int64_t>(frames.size()), !settings.quiet);
   return Reference::from_frames(std::move(model), views_of(frames), options);
+}
+
+ProgressCallback reference_progress_bars(int64_t frame_count, bool show) {
+  // The library counts frames encoded (1..N), then clips calibrated (N+1..N+M), against one total N+M.
+  // The two phases differ in cost per item, so each gets its own bar, rate and ETA.
+  struct Bars {
+    explicit Bars(bool enabled) : show(enabled), encoding("reference", "frames", enabled) {}
+    bool show;
+    ProgressBar encoding;
+    std::unique_ptr<ProgressBar> calibration;
+  };
+  auto bars = std::make_shared<Bars>(show);
+  return [bars, frame_count](int64_t done, int64_t total) {
+    if (!bars->calibration) {
+      bars->encoding.update(std::min(done, frame_count), frame_count);
+      if (done < frame_count) return;
+      bars->encoding.finish();
+      bars->calibration = std::make_unique<ProgressBar>("calibration", "clips", bars->show);
+    }
+    bars->calibration->update(done - frame_count, total - frame_count);
+  };
 }
 
 std::vector<Step> score_rollout(const std::shared_ptr<const Reference>& reference,

@@ -77,6 +77,10 @@ std::shared_ptr<const Reference> encode_reference(const ReferenceSettings& setti
                                                   std::shared_ptr<const Model> model,
                                                   const std::vector<Image>& frames, ThreadPool& pool);
 
+/// ReferenceOptions::progress for encoding a reference of `frame_count` frames: a bar for the frames encoded, then
+/// one for the clips calibrated; silent unless `show`. The bars end with the last copy of the callback.
+ProgressCallback reference_progress_bars(int64_t frame_count, bool show);
+
 /// Pushes the rollout's frames one at a time through a RewardSession on `pool`.
 std::vector<Step> score_rollout(const std::shared_ptr<const Reference>& reference,
                                 const std::vector<Image>& frames, const RolloutSettings& settings,

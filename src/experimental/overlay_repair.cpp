@@ -98,36 +98,34 @@ struct OverlayRepairSession::State {
   std::shared_ptr<const Reference> plain;  // the demonstration as it is
   // This episode's: the mask (empty: none), the reference scored against and its session.
   std::vector<uint8_t> mask;
-  double area = 0;
   std::shared_ptr<const Reference> reference;
   std::unique_ptr<RewardSession> session;
   std::vector<uint8_t> buffer;
 
-  // Sets the episode's overlay, reference and session from its first frame; changes nothing when it throws.
+  // Sets the episode's overlay, reference and session from its first frame (the reset session stays where the
+  // reference does); changes nothing when it throws.
   void start(const FrameView& first) {
     std::vector<uint8_t> found = find_overlay(demonstration, first, repair);
     std::shared_ptr<const Reference> chosen = plain;
-    double found_area = 0;
     if (!found.empty()) {
-      std::vector<Image> repaired_demonstration = demonstration;
-      std::vector<uint8_t> scratch;
-      for (Image& frame : repaired_demonstration) {
-        const FrameView view = repaired(frame.view(), found, demonstration.front(), scratch);
-        std::copy(view.data, view.data + frame.rgb.size(), frame.rgb.begin());
+      std::vector<Image> repaired_demonstration;
+      for (const Image& frame : demonstration) {
+        Image& copy = repaired_demonstration.emplace_back(Image{frame.width, frame.height, {}});
+        repaired(frame.view(), found, demonstration.front(), copy.rgb);
       }
       chosen = Reference::from_frames(model, views_of(repaired_demonstration), reference_options);
-      found_area = static_cast<double>(std::count(found.begin(), found.end(), 1)) / found.size();
     }
-    auto fresh = std::make_unique<RewardSession>(chosen, session_options);
+    if (chosen != reference) {
+      auto fresh = std::make_unique<RewardSession>(chosen, session_options);
+      reference = std::move(chosen);
+      session = std::move(fresh);
+    }
     mask = std::move(found);
-    area = found_area;
-    reference = std::move(chosen);
-    session = std::move(fresh);
   }
 
-  // `frame` as the session gets it: repaired under the mask. Throws, naming the sizes, for a frame of another size.
+  // `frame` (valid) as the session gets it: repaired under the mask. Throws, naming the sizes, for a frame of another
+  // size.
   FrameView as_given(const FrameView& frame, std::vector<uint8_t>& out) const {
-    validate_frame(frame);
     const Image& first = demonstration.front();
     RARM_CHECK(frame.width == first.width && frame.height == first.height, ErrorCode::kArgument,
                "overlay repair: the frame is ", frame.width, "x", frame.height, " but the demonstration's frames are ",
@@ -195,7 +193,9 @@ void OverlayRepairSession::reset() { state_->session->reset(); }
 float OverlayRepairSession::progress() const noexcept { return state_->session->progress(); }
 int64_t OverlayRepairSession::frames_seen() const noexcept { return state_->session->frames_seen(); }
 double OverlayRepairSession::overlay_area() const noexcept {
-  return state_->session->frames_seen() > 0 ? state_->area : 0.0;
+  const std::vector<uint8_t>& mask = state_->mask;
+  if (state_->session->frames_seen() == 0 || mask.empty()) return 0.0;
+  return static_cast<double>(std::count(mask.begin(), mask.end(), 1)) / static_cast<double>(mask.size());
 }
 const std::shared_ptr<const Reference>& OverlayRepairSession::reference() const noexcept {
   return state_->reference;
